@@ -102,6 +102,7 @@ class SequenceDataset(Dataset):
         batch["experiment"] = torch.from_numpy(self.experiment[idx])
         batch["index"] = torch.from_numpy(self.index[idx])
         batch["mirrored"] = torch.from_numpy(mirrored)
+        batch["sample"] = torch.from_numpy(idx)
         return batch
 
 

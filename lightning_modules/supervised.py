@@ -11,8 +11,10 @@ from torch import nn
 
 from mulvprl.errors import CheckpointError, MulvprlError
 from mulvprl.lightning_modules.base import OptimizerFactory, PolicyStage
+from mulvprl.lightning_modules.feature_cache import FeatureCache
 from mulvprl.losses import BetaSchedule, hard_mining_k, mulsl_loss
 from mulvprl.models import TaskHeads
+from mulvprl.precision import at_least_float32
 
 HEAD_INPUTS = ("output", "state")
 
@@ -27,6 +29,10 @@ class SupervisedStage(PolicyStage):
     `beta=None` weights both tasks 1. With `freeze_backbone` (stage II) the backbone is loaded
     from the stage-I checkpoint, takes no gradient and stays in eval mode, so BN statistics and
     dropout are fixed; otherwise (one-stage systems) it trains end to end.
+
+    A frozen backbone's features are cached per training and validation sample
+    (`cache_features`, `FeatureCache`): the first epoch runs the backbone, later ones only the
+    heads. Testing and `forward` always run the backbone.
     """
 
     def __init__(
@@ -41,6 +47,7 @@ class SupervisedStage(PolicyStage):
         lr_decay: float = 0.0,
         l2: float = 0.0,
         head_input: str = "output",
+        cache_features: bool = True,
     ) -> None:
         if head_input not in HEAD_INPUTS:
             raise MulvprlError(f"head_input={head_input!r}: expected one of {HEAD_INPUTS}")
@@ -54,6 +61,8 @@ class SupervisedStage(PolicyStage):
         self.freeze_backbone = freeze_backbone
         self.hard_mining = hard_mining
         self.head_input = head_input
+        self.cache_features = cache_features and freeze_backbone
+        self.feature_caches = {"train": FeatureCache(), "val": FeatureCache()}
         if backbone_checkpoint is not None:
             self.load_backbone(backbone_checkpoint)
         if freeze_backbone:
@@ -97,12 +106,37 @@ class SupervisedStage(PolicyStage):
 
     def forward(self, frames: torch.Tensor) -> dict[str, torch.Tensor]:
         """Steering value and collision logit for each sequence of observed frames."""
+        return self.run_heads(self.backbone_features(frames))
+
+    def backbone_features(self, frames: torch.Tensor) -> torch.Tensor | dict[str, torch.Tensor]:
+        """What the heads read: the backbone's output or its `state`."""
         with torch.set_grad_enabled(torch.is_grad_enabled() and not self.freeze_backbone):
             if self.head_input == "state":
-                features = self.backbone.state(frames)
-            else:
-                features = self.backbone(frames)
-        return self.heads(features)
+                return self.backbone.state(frames)
+            return self.backbone(frames)
+
+    def batch_features(
+        self, batch: dict[str, torch.Tensor], split: str
+    ) -> torch.Tensor | dict[str, torch.Tensor]:
+        """`backbone_features` of a batch, from the split's cache where enabled."""
+        if not self.cache_features or "sample" not in batch:
+            return self.backbone_features(batch["frames"])
+        return self.feature_caches[split].lookup(
+            batch["sample"], lambda: self.backbone_features(batch["frames"])
+        )
+
+    def run_heads(
+        self, features: torch.Tensor | dict[str, torch.Tensor]
+    ) -> dict[str, torch.Tensor]:
+        """The heads in float32 even under autocast: they cost nothing next to the backbone, and a
+        bfloat16 output would round steering to 3 significant digits."""
+        device = (
+            next(iter(features.values())).device if isinstance(features, dict) else features.device
+        )
+        with torch.autocast(device.type, enabled=False):
+            if isinstance(features, dict):
+                return self.heads({k: at_least_float32(v) for k, v in features.items()})
+            return self.heads(at_least_float32(features))
 
     def collision_weight(self) -> float:
         """β of the current epoch where both tasks are trained, else 1."""
@@ -115,7 +149,7 @@ class SupervisedStage(PolicyStage):
     ) -> dict[str, torch.Tensor]:
         """The MulSL loss and its parts for one batch; β from the schedule unless given."""
         beta = self.collision_weight() if beta is None else beta
-        outputs = self(batch["frames"])
+        outputs = self.run_heads(self.batch_features(batch, "train"))
         k_steer = k_coll = None
         if self.hard_mining:
             size = len(batch["task"])
@@ -130,6 +164,14 @@ class SupervisedStage(PolicyStage):
             k_steer=k_steer,
             k_coll=k_coll,
         )
+
+    def on_fit_start(self) -> None:
+        # The backbone may have been (re)loaded since the caches were filled.
+        for cache in self.feature_caches.values():
+            cache.clear()
+
+    def validation_step(self, batch: dict[str, torch.Tensor], batch_idx: int) -> None:
+        self.metrics.update(self.run_heads(self.batch_features(batch, "val")), batch)
 
     def training_step(self, batch: dict[str, torch.Tensor], batch_idx: int) -> torch.Tensor:
         beta = self.collision_weight()

@@ -7,6 +7,7 @@ module:
   heads: {_target_: mulvprl.models.TaskHeads, _partial_: true, tasks: [steer]}
   head_input: state
   freeze_backbone: true
+  cache_features: true  # frozen features computed once per sample (first epoch), then reused
   l2: 0.0
   optimizer: {_target_: torch.optim.Adam, _partial_: true, lr: "${hp.head.lr}"}
   lr_decay: ${hp.head.lr_decay}

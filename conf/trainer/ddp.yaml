@@ -6,4 +6,3 @@ accelerator: gpu
 devices: -1
 strategy: ddp
 sync_batchnorm: true
-precision: bf16-mixed

@@ -3,7 +3,8 @@
 _target_: lightning.pytorch.Trainer
 accelerator: auto
 devices: 1
-precision: 32-true
+# bf16-mixed where bfloat16 is native (recent GPUs; CPUs with AVX512-BF16/AMX), else 32-true.
+precision: ${auto_precision:${.accelerator}}
 max_epochs: null
 max_steps: -1
 limit_train_batches: null

@@ -1,4 +1,3 @@
 defaults:
   - default
 accelerator: gpu
-precision: bf16-mixed

@@ -14,6 +14,7 @@ import torch
 from omegaconf import OmegaConf
 
 from mulvprl.errors import MulvprlError
+from mulvprl.precision import auto_precision
 
 log = logging.getLogger(__name__)
 
@@ -38,6 +39,8 @@ def register_resolvers() -> None:
     if not OmegaConf.has_resolver("abspath"):
         # Absolute paths in a run's saved config: its checkpoints work from any directory.
         OmegaConf.register_new_resolver("abspath", lambda p: str(Path(p).resolve()))
+    if not OmegaConf.has_resolver("auto_precision"):
+        OmegaConf.register_new_resolver("auto_precision", auto_precision)
 
 
 def write_json_atomic(path: Path, data: dict[str, Any]) -> None:

@@ -20,6 +20,7 @@ import torch.nn.functional as F
 from torch import Tensor
 
 from mulvprl.losses.contrastive import weighted_contrast_loss
+from mulvprl.precision import at_least_float32
 
 
 def aco_loss(
@@ -88,9 +89,10 @@ def deepexplorer_loss(
     The steering pair holds the steering samples only (R of them, R may be 0); the features
     (N, D) may cover every sequence that has a next frame. Returns {"loss", "mse", "feature"}.
     """
-    pred = steer_pred.reshape(steer_label.shape)
+    # float32 even under autocast, as in mulsl_loss.
+    pred = at_least_float32(steer_pred.reshape(steer_label.shape))
     # A batch without steering samples still trains the predictor (zero term with a grad_fn).
     mse = pred.sum() * 0 if pred.numel() == 0 else F.mse_loss(pred, steer_label.to(pred.dtype))
     target = actual_feature.detach() if detach_target else actual_feature
-    feature = F.mse_loss(predicted_feature, target)
+    feature = F.mse_loss(at_least_float32(predicted_feature), at_least_float32(target))
     return {"loss": mse + feature_weight * feature, "mse": mse, "feature": feature}

@@ -9,6 +9,7 @@ import torch
 from torch import Tensor, nn
 
 from mulvprl.errors import MulvprlError
+from mulvprl.precision import at_least_float32
 
 
 def _check_pair(
@@ -30,9 +31,10 @@ def _check_labels(anchor: Tensor, labels: Tensor) -> None:
 
 
 def _similarities(prospective: Tensor, future: Tensor, temperature: float) -> Tensor:
-    """`s_ij` in at least float32, so bfloat16 embeddings still get a precise log-sum-exp."""
-    s = prospective @ future.mT
-    return s.to(torch.promote_types(s.dtype, torch.float32)) / temperature
+    """`s_ij` in float32 even under autocast: a bfloat16 product would err by ~0.4 % of 1/τ,
+    enough to reorder the near-tied similarities the log-sum-exp compares."""
+    with torch.autocast(prospective.device.type, enabled=False):
+        return (at_least_float32(prospective) @ at_least_float32(future).mT) / temperature
 
 
 def _empty(prospective: Tensor, future: Tensor) -> Tensor:

@@ -7,6 +7,7 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 
 from mulvprl.losses.schedules import BetaSchedule, hard_mining_k
+from mulvprl.precision import at_least_float32
 
 # The `task` values of the batch contract (docs/ARCHITECTURE.md, mulvprl.datamodules.STEER/COLL).
 _STEER = 0
@@ -31,7 +32,8 @@ def _flat(pred: Tensor, labels: Tensor, name: str) -> Tensor:
         raise ValueError(
             f"{name} {tuple(pred.shape)} must hold one value per label ({labels.numel()})"
         )
-    return pred.reshape(labels.shape)
+    # float32 even under autocast: a bfloat16 squared error keeps only 3 significant digits.
+    return at_least_float32(pred.reshape(labels.shape))
 
 
 def mulsl_loss(

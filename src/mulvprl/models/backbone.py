@@ -8,6 +8,7 @@ from torch import nn
 
 from mulvprl.errors import MulvprlError
 from mulvprl.models.sequence import encode_frames
+from mulvprl.precision import at_least_float32
 
 
 class ProspectiveBackbone(nn.Module):
@@ -39,16 +40,21 @@ class ProspectiveBackbone(nn.Module):
         return encode_frames(self.encoder, frames)
 
     def project(self, embeddings: torch.Tensor) -> dict[str, torch.Tensor]:
-        """(B, T, D) frame embeddings → {task: (B, P)} L2-normalised projections of `c_t`."""
-        state = self.temporal(embeddings)
-        return {task: F.normalize(proj(state), dim=-1) for task, proj in self.projectors.items()}
+        """(B, T, D) frame embeddings → {task: (B, P)} L2-normalised projections of `c_t`.
+
+        In float32 even under autocast: the GRU and projectors cost little, and the projections
+        are what the contrastive losses compare at temperature τ.
+        """
+        with torch.autocast(embeddings.device.type, enabled=False):
+            state = self.temporal(at_least_float32(embeddings))
+            return {task: F.normalize(p(state), dim=-1) for task, p in self.projectors.items()}
 
     def forward(self, frames: torch.Tensor) -> dict[str, torch.Tensor]:
         return self.project(self.encode(frames))
 
     def embed_future(self, future: torch.Tensor) -> torch.Tensor:
         """(B, C, H, W) future frame → (B, D) L2-normalised encoder embedding."""
-        return F.normalize(self.encoder(future), dim=-1)
+        return F.normalize(at_least_float32(self.encoder(future)), dim=-1)
 
     def forward_with_future(
         self, frames: torch.Tensor, future: torch.Tensor
@@ -62,7 +68,8 @@ class ProspectiveBackbone(nn.Module):
         everything = torch.cat([frames.flatten(0, 1), future], dim=0)
         embedded = self.encoder(everything)
         observed, future_embedding = embedded.split([b * t, b], dim=0)
-        return self.project(observed.unflatten(0, (b, t))), F.normalize(future_embedding, dim=-1)
+        future_embedding = F.normalize(at_least_float32(future_embedding), dim=-1)
+        return self.project(observed.unflatten(0, (b, t))), future_embedding
 
     def l2_kernels(self) -> list[nn.Parameter]:
         """The encoder's Keras-L2 kernels, if it has any."""

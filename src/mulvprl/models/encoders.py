@@ -9,6 +9,7 @@ from torch import nn
 
 from mulvprl.models.layers import KerasLinear, keras_batchnorm1d
 from mulvprl.models.resnet8 import ResNet8Trunk
+from mulvprl.precision import at_least_float32
 
 
 class DroNetEncoder(nn.Module):
@@ -59,7 +60,11 @@ class MulVPRLEncoder(nn.Module):
         self.out_dim = embed_dim
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return self.tail(self.trunk(x))
+        features = self.trunk(x)
+        # Under autocast only the trunk (nearly all the FLOPs) runs in bfloat16: the embedding,
+        # which stage I contrasts at temperature τ, is computed in float32.
+        with torch.autocast(x.device.type, enabled=False):
+            return self.tail(at_least_float32(features))
 
     def l2_kernels(self) -> list[nn.Parameter]:
         """Kernels that carry the Keras L2 regulariser."""
