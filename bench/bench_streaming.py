@@ -4,7 +4,9 @@
 
 Random weights (speed and size do not depend on them). Writes bench/results/streaming.json and
 prints a Markdown table: PyTorch frames/s both ways, and with onnxruntime installed the fp32 ONNX
-size against the 8 MB AI-deck budget and ONNX Runtime frames/s of the streaming graphs.
+size against the 8 MB AI-deck budget and ONNX Runtime frames/s of the streaming graphs, fp32 and
+with the encoder quantised to int8 (static, calibrated on the benchmark's frames; the GRU window
+graph stays float).
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from mulvprl.export import (
     export_graph,
     frames_per_second,
     onnxruntime_available,
+    quantize_int8,
     streaming_graphs,
     torch_outputs,
 )
@@ -92,11 +95,17 @@ def main() -> None:
             )
             enc_fps = frames_per_second(Runner(enc), x[0, :1].numpy(), 3.0)
             win_fps = frames_per_second(Runner(win), emb.numpy(), 1.0)
+            calibration = [f[None, None].astype(np.float32) / 255 for f in frames]
+            enc8 = quantize_int8(enc, Path(tmp) / "e8.onnx", calibration)
+            enc8_fps = frames_per_second(Runner(enc8), x[0, :1].numpy(), 3.0)
             result |= {
                 "onnx_policy_bytes": policy.stat().st_size,
                 "onnx_budget_bytes": BUDGET_BYTES,
                 "onnx_reencode_fps": frames_per_second(Runner(policy), x.numpy(), 3.0),
                 "onnx_streaming_fps": 1.0 / (1.0 / enc_fps + 1.0 / win_fps),
+                "onnx_int8_encoder_bytes": enc8.stat().st_size,
+                "onnx_fp32_encoder_bytes": enc.stat().st_size,
+                "onnx_int8_streaming_fps": 1.0 / (1.0 / enc8_fps + 1.0 / win_fps),
             }
     OUT.parent.mkdir(exist_ok=True)
     OUT.write_text(json.dumps(result, indent=2) + "\n")

@@ -1,8 +1,13 @@
-"""MulVPRL stage-I training step at 324×244, batch 48 (240 frames forward and backward), on the
-CPU: a plain eager fp32 NCHW reference against the project's default (channels-last) and the
-options on top (bf16 autocast, torch.compile), and the GFLOP/s achieved against a large matmul's.
+"""MulVPRL stage-I training step at 324×244, batch 48 (240 frames forward and backward): a plain
+eager fp32 NCHW reference against the project's defaults (channels-last; bf16 autocast where the
+hardware has it natively, `mulvprl.apps.precision`) and the options on top (fused Adam,
+torch.compile), with the GFLOP/s achieved against a large matmul's in the same run.
 
-Writes bench/results/train_step.json. `--size 96 128` for the quickstart's frame size.
+    .venv/bin/python bench/bench_train_step.py [--compile]          # the CPU
+    python bench/bench_train_step.py --device cuda --batch 48 256 --compile   # a GPU (bench/gpu.sh)
+
+Writes bench/results/train_step.json (train_step_cuda.json on a GPU); on a GPU also the peak
+GPU memory of each configuration.
 """
 
 from __future__ import annotations
@@ -17,7 +22,7 @@ import torch
 from mulvprl.losses import supcon_loss, supcr_loss
 from mulvprl.models import GRUTemporal, KerasLinear, MulVPRLEncoder, ProspectiveBackbone
 
-RESULTS = Path(__file__).resolve().parent / "results" / "train_step.json"
+RESULTS = Path(__file__).resolve().parent / "results"
 GFLOP_PER_FRAME_324x244 = 0.46  # forward + backward of the encoder (issue 8)
 
 
@@ -35,94 +40,132 @@ def backbone(size: tuple[int, int], channels_last: bool) -> ProspectiveBackbone:
     return net
 
 
-def step_time(net, batch, autocast: bool, compiled: bool, repeats: int) -> float:
-    optimizer = torch.optim.Adam(net.parameters(), lr=1e-3)
-    frames, future, labels, task = batch
+def sync(device: str) -> None:
+    if device == "cuda":
+        torch.cuda.synchronize()
+
+
+def step_time(
+    net: torch.nn.Module,
+    batch: tuple[torch.Tensor, ...],
+    device: str,
+    autocast: bool,
+    compiled: bool,
+    fused: bool,
+    repeats: int,
+) -> tuple[float, float | None]:
+    """Best seconds per step over `repeats` after warm-up, and the peak GPU memory in MiB."""
+    net = net.to(device)
+    optimizer = torch.optim.Adam(net.parameters(), lr=1e-3, fused=fused or None)
+    frames, future, labels, task = (x.to(device) for x in batch)
     forward = torch.compile(net.forward_with_future) if compiled else net.forward_with_future
 
     def step() -> None:
-        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=autocast):
+        with torch.autocast(device, dtype=torch.bfloat16, enabled=autocast):
             projections, fut = forward(frames, future)
         steer = task == 0
-        p_s, p_c = projections["steer"].float(), projections["coll"].float()
-        loss = supcr_loss(p_s[steer], fut[steer].float(), labels[steer], 0.25, len(task))
-        loss = loss + supcon_loss(p_c[~steer], fut[~steer].float(), labels[~steer], 0.25, len(task))
+        p_s, p_c = projections["steer"], projections["coll"]
+        loss = supcr_loss(p_s[steer], fut[steer], labels[steer], 0.25, len(task))
+        loss = loss + supcon_loss(p_c[~steer], fut[~steer], labels[~steer], 0.25, len(task))
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
         optimizer.step()
 
-    for _ in range(2 if compiled else 1):  # warm-up (and compilation)
+    for _ in range(3 if compiled else 1):  # warm-up (and compilation)
         step()
+    if device == "cuda":
+        torch.cuda.reset_peak_memory_stats()
     times = []
     for _ in range(repeats):
+        sync(device)
         start = time.perf_counter()
         step()
+        sync(device)
         times.append(time.perf_counter() - start)
-    return min(times)
+    memory = torch.cuda.max_memory_allocated() / 2**20 if device == "cuda" else None
+    return min(times), memory
 
 
-def matmul_gflops(n: int = 4096) -> float:
-    a, b = torch.randn(n, n), torch.randn(n, n)
+def matmul_gflops(device: str, dtype: torch.dtype, n: int = 4096) -> float:
+    a = torch.randn(n, n, device=device, dtype=dtype)
+    b = torch.randn(n, n, device=device, dtype=dtype)
     a @ b
+    sync(device)
     start = time.perf_counter()
     for _ in range(3):
         a @ b
+    sync(device)
     return 3 * 2 * n**3 / (time.perf_counter() - start) / 1e9
 
 
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--size", type=int, nargs=2, default=(244, 324), metavar=("H", "W"))
-    parser.add_argument("--batch", type=int, default=48)
+    parser.add_argument("--batch", type=int, nargs="+", default=[48])
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--device", default="cpu", choices=["cpu", "cuda"])
     parser.add_argument("--compile", action="store_true", help="also time torch.compile")
     args = parser.parse_args()
-    size, b = tuple(args.size), args.batch
-    g = torch.Generator().manual_seed(0)
-    batch = (
-        torch.rand(b, 4, 1, *size, generator=g),
-        torch.rand(b, 1, *size, generator=g),
-        torch.rand(b, generator=g),
-        (torch.arange(b) % 3 == 0).long(),
-    )
-    gflop = GFLOP_PER_FRAME_324x244 * 5 * b * (size[0] * size[1]) / (244 * 324)
-    configs = [
-        ("eager fp32 NCHW (reference)", False, False, False),
-        ("channels-last fp32 (default)", True, False, False),
-        ("channels-last + bf16 autocast", True, True, False),
+    size, device = tuple(args.size), args.device
+    configs = [  # name, channels_last, autocast, compile, fused Adam
+        ("eager fp32 NCHW (reference)", False, False, False, False),
+        ("channels-last fp32", True, False, False, False),
+        ("channels-last + bf16 autocast (default)", True, True, False, False),
+        ("channels-last + bf16 + fused Adam", True, True, False, True),
     ]
     if args.compile:
-        configs.append(("channels-last + torch.compile", True, False, True))
-    peak = matmul_gflops()
+        configs.append(("channels-last + bf16 + torch.compile", True, True, True, False))
+    peak = {
+        "fp32": matmul_gflops(device, torch.float32),
+        "bf16": matmul_gflops(device, torch.bfloat16),
+    }
     rows = []
-    for name, channels_last, autocast, compiled in configs:
-        seconds = step_time(backbone(size, channels_last), batch, autocast, compiled, args.repeats)
-        rows.append(
-            {
-                "config": name,
-                "seconds": seconds,
-                "sequences_per_s": b / seconds,
-                "gflops": gflop / seconds,
-            }
+    for b in args.batch:
+        g = torch.Generator().manual_seed(0)
+        batch = (
+            torch.rand(b, 4, 1, *size, generator=g),
+            torch.rand(b, 1, *size, generator=g),
+            torch.rand(b, generator=g),
+            (torch.arange(b) % 3 == 0).long(),
         )
-        print(rows[-1], flush=True)
+        gflop = GFLOP_PER_FRAME_324x244 * 5 * b * (size[0] * size[1]) / (244 * 324)
+        for name, channels_last, autocast, compiled, fused in configs:
+            net = backbone(size, channels_last)
+            seconds, memory = step_time(net, batch, device, autocast, compiled, fused, args.repeats)
+            rows.append(
+                {
+                    "config": name,
+                    "batch": b,
+                    "seconds": seconds,
+                    "sequences_per_s": b / seconds,
+                    "gflops": gflop / seconds,
+                    "peak_memory_mib": memory,
+                }
+            )
+            print(rows[-1], flush=True)
     result = {
-        "command": "python bench/bench_train_step.py",
+        "command": "python bench/bench_train_step.py "
+        + " ".join(
+            ["--device", device, "--batch", *map(str, args.batch)]
+            + (["--compile"] if args.compile else [])
+        ),
+        "device": torch.cuda.get_device_name() if device == "cuda" else "cpu",
         "size": size,
-        "batch": b,
         "threads": torch.get_num_threads(),
         "matmul_gflops": peak,
         "rows": rows,
     }
-    RESULTS.parent.mkdir(exist_ok=True)
-    RESULTS.write_text(json.dumps(result, indent=2) + "\n")
-    print(f"matmul 4096²: {peak:.0f} GFLOP/s; step work ≈ {gflop:.0f} GFLOP")
-    print("| configuration | s/step | sequences/s | GFLOP/s | of matmul |")
-    print("|---|---|---|---|---|")
+    RESULTS.mkdir(exist_ok=True)
+    name = "train_step.json" if device == "cpu" else f"train_step_{device}.json"
+    (RESULTS / name).write_text(json.dumps(result, indent=2) + "\n")
+    print(f"matmul 4096²: {peak['fp32']:.0f} GFLOP/s fp32, {peak['bf16']:.0f} GFLOP/s bf16")
+    print("| configuration | batch | s/step | sequences/s | GFLOP/s | of fp32 matmul | memory |")
+    print("|---|--:|--:|--:|--:|--:|--:|")
     for r in rows:
+        memory = f"{r['peak_memory_mib']:.0f} MiB" if r["peak_memory_mib"] else "–"
         print(
-            f"| {r['config']} | {r['seconds']:.2f} | {r['sequences_per_s']:.1f} | "
-            f"{r['gflops']:.0f} | {r['gflops'] / peak:.0%} |"
+            f"| {r['config']} | {r['batch']} | {r['seconds']:.3f} | {r['sequences_per_s']:.1f} | "
+            f"{r['gflops']:.0f} | {r['gflops'] / peak['fp32']:.0%} | {memory} |"
         )
 
 

@@ -146,6 +146,12 @@ class NavigationDataModule(L.LightningDataModule):
     def predict_dataloader(self) -> DataLoader:
         return self._eval_loader("testing")
 
+    def sequential_loader(self, split: str) -> DataLoader:
+        """Every sample of `split` once, in dataset order (mirrored copies included for training),
+        on every rank: what stage II computes its frozen features from."""
+        kwargs = self._loader_kwargs() | {"persistent_workers": False}
+        return DataLoader(self._dataset(split), batch_size=self.eval_batch_size, **kwargs)
+
     def on_after_batch_transfer(self, batch: dict, dataloader_idx: int) -> dict:
         for key in ("frames", "future"):
             if key in batch:

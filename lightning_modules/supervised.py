@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 
 import torch
@@ -31,8 +32,9 @@ class SupervisedStage(PolicyStage):
     dropout are fixed; otherwise (one-stage systems) it trains end to end.
 
     A frozen backbone's features are cached per training and validation sample
-    (`cache_features`, `FeatureCache`): the first epoch runs the backbone, later ones only the
-    heads. Testing and `forward` always run the backbone.
+    (`cache_features`, `FeatureCache`): computed once when training starts (validation: in the
+    first validation epoch), so epochs only run the heads. Testing and `forward` always run the
+    backbone.
     """
 
     def __init__(
@@ -169,6 +171,27 @@ class SupervisedStage(PolicyStage):
         # The backbone may have been (re)loaded since the caches were filled.
         for cache in self.feature_caches.values():
             cache.clear()
+
+    def on_train_start(self) -> None:
+        if self.cache_features:
+            self.precompute_train_features()
+
+    def precompute_train_features(self) -> None:
+        """Fill the training cache in one pass over the training set in dataset order, where the
+        datamodule offers one (`sequential_loader`); otherwise it fills batch by batch.
+
+        One pass in a fixed order gives every sample the same features in an uninterrupted and in
+        a resumed run (exact resume), and no epoch meets a sample not stored yet (drop_last leaves
+        out different samples each epoch)."""
+        datamodule = getattr(self.trainer, "datamodule", None)
+        if not hasattr(datamodule, "sequential_loader"):
+            return
+        cache = self.feature_caches["train"]
+        with torch.no_grad(), self.trainer.precision_plugin.forward_context():
+            for batch in datamodule.sequential_loader("training"):
+                batch = self.transfer_batch_to_device(batch, self.device, 0)
+                batch = datamodule.on_after_batch_transfer(batch, 0)
+                cache.lookup(batch["sample"], partial(self.backbone_features, batch["frames"]))
 
     def validation_step(self, batch: dict[str, torch.Tensor], batch_idx: int) -> None:
         self.metrics.update(self.run_heads(self.batch_features(batch, "val")), batch)

@@ -5,12 +5,13 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hydra import compose, initialize_config_module
 from omegaconf import DictConfig
 from trained import train_tiny
 
-from mulvprl.apps.fly import TABLE_METRICS, fly_label, run_flight
+from mulvprl.apps.fly import TABLE_METRICS, fly_label, load_policy, run_flight
 from mulvprl.compare import build_comparison, find_runs
 from mulvprl.errors import MulvprlError
 
@@ -84,3 +85,16 @@ def test_video_app_streams_footage(tiny_ckpt: Path, tiny_sim_root: Path, tmp_pat
     assert len(rows) == 1 + len(list(images.iterdir()))
     assert all(0.0 <= float(r.split(",")[3]) <= 1.0 for r in rows[1:])
     assert (tmp_path / "annotated.mp4").stat().st_size > 0
+
+
+def test_a_collision_only_system_flies_only_as_the_collision_policy(
+    tiny_ckpt: Path, tiny_sim_root: Path, tmp_path: Path
+) -> None:
+    coll_only = train_tiny(tiny_sim_root, tmp_path, "experiment=mulvprl_no_reg_mlp")
+    with pytest.raises(MulvprlError, match="no steering head"):
+        load_policy(str(coll_only))
+    loaded = load_policy(str(tiny_ckpt), coll_ckpt=str(coll_only))
+    width, height = loaded.frame_size
+    prediction = loaded.policy(np.full((height, width), 128, dtype=np.uint8))
+    assert 0.0 <= prediction.coll_prob <= 1.0
+    assert loaded.system == "mulvprl+mulvprl_no_reg_mlp_coll"

@@ -98,3 +98,16 @@ def test_steering_only_system_takes_collision_from_a_second_policy() -> None:
         assert got.coll_prob == pytest.approx(alone_coll(frame).coll_prob)
     with pytest.raises(MulvprlError, match="collision head"):
         CombinedPolicy(alone_coll, alone_steer)(frames(1)[0])
+
+
+def test_a_collision_only_system_serves_as_the_collision_policy() -> None:
+    coll_only = StreamingPolicy(mulvprl_stage(tasks=("coll",)), SIZE)
+    assert coll_only.has_coll and not coll_only.has_steer
+    steer = StreamingPolicy(mulvprl_stage(tasks=("steer",)), SIZE)
+    alone_steer = StreamingPolicy(mulvprl_stage(tasks=("steer",)), SIZE)
+    alone_coll = StreamingPolicy(mulvprl_stage(tasks=("coll",)), SIZE)
+    combined = CombinedPolicy(steer, coll_only)
+    for frame in frames(4):
+        got = combined(frame)
+        assert got.steer == pytest.approx(alone_steer(frame).steer)
+        assert got.coll_prob == pytest.approx(alone_coll(frame).coll_prob)

@@ -9,7 +9,7 @@ from shared import TINY_SIZE, compose_config
 from mulvprl.apps import train as train_app
 
 
-def train_tiny(tiny_sim_root: Path, out: Path) -> Path:
+def train_tiny(tiny_sim_root: Path, out: Path, *overrides: str) -> Path:
     """Train both stages for two batches each; returns the head stage's best checkpoint."""
     cfg = compose_config(
         f"paths.output_dir={out / 'outputs'}",
@@ -22,6 +22,7 @@ def train_tiny(tiny_sim_root: Path, out: Path) -> Path:
         "trainer.accelerator=cpu",
         "~callbacks.progress_bar",
         "debug=smoke",
+        *overrides,
     )
     metrics = train_app.train(cfg, out / "run")
     return Path(metrics["checkpoints"]["head"])

@@ -4,13 +4,16 @@ ends where training without it does."""
 from __future__ import annotations
 
 from functools import partial
+from pathlib import Path
 
 import lightning.pytorch as pl
 import pytest
 import torch
+from shared import TINY_SIZE
 from torch import nn
 from torch.utils.data import DataLoader, Dataset
 
+from mulvprl.datamodules import NavigationDataModule
 from mulvprl.lightning_modules import SupervisedStage
 from mulvprl.lightning_modules.feature_cache import FeatureCache
 from mulvprl.models import TaskHeads
@@ -81,11 +84,15 @@ class CountingBackbone(nn.Module):
     """A small frozen backbone with BatchNorm and dropout (fixed in eval mode) that counts the
     sequences it encodes."""
 
-    def __init__(self) -> None:
+    def __init__(self, in_features: int = 128) -> None:
         super().__init__()
         torch.manual_seed(0)
         self.net = nn.Sequential(
-            nn.Flatten(1), nn.Linear(128, 16), nn.BatchNorm1d(16), nn.Dropout(0.5), nn.Tanh()
+            nn.Flatten(1),
+            nn.Linear(in_features, 16),
+            nn.BatchNorm1d(16),
+            nn.Dropout(0.5),
+            nn.Tanh(),
         )
         self.net[2].running_mean.uniform_(-0.1, 0.1)
         self.encoded = 0
@@ -96,17 +103,8 @@ class CountingBackbone(nn.Module):
         return {"steer": z[:, :8], "coll": z[:, 8:]}
 
 
-def fit(cache_features: bool, epochs: int = 3) -> SupervisedStage:
-    torch.manual_seed(1)
-    stage = SupervisedStage(
-        CountingBackbone(),
-        TaskHeads(8),
-        optimizer=partial(torch.optim.Adam, lr=0.05),
-        cache_features=cache_features,
-    )
-    stage.initial_heads = {k: v.clone() for k, v in stage.heads.state_dict().items()}
-    loader = partial(DataLoader, Sequences(), batch_size=BATCH, num_workers=0)
-    trainer = pl.Trainer(
+def trainer(epochs: int) -> pl.Trainer:
+    return pl.Trainer(
         max_epochs=epochs,
         accelerator="cpu",
         logger=False,
@@ -115,7 +113,25 @@ def fit(cache_features: bool, epochs: int = 3) -> SupervisedStage:
         enable_model_summary=False,
         num_sanity_val_steps=0,
     )
-    trainer.fit(
+
+
+def stage_two(cache_features: bool, in_features: int = 128) -> SupervisedStage:
+    torch.manual_seed(1)
+    stage = SupervisedStage(
+        CountingBackbone(in_features),
+        TaskHeads(8),
+        optimizer=partial(torch.optim.Adam, lr=0.05),
+        cache_features=cache_features,
+    )
+    stage.initial_heads = {k: v.clone() for k, v in stage.heads.state_dict().items()}
+    return stage
+
+
+def fit(cache_features: bool, epochs: int = 3) -> SupervisedStage:
+    """Plain DataLoaders (no `sequential_loader`): the cache fills batch by batch."""
+    stage = stage_two(cache_features)
+    loader = partial(DataLoader, Sequences(), batch_size=BATCH, num_workers=0)
+    trainer(epochs).fit(
         stage,
         loader(shuffle=True, generator=torch.Generator().manual_seed(0)),
         loader(shuffle=False),
@@ -144,3 +160,36 @@ def test_a_backbone_that_trains_is_never_cached() -> None:
         CountingBackbone(), TaskHeads(8), optimizer=torch.optim.Adam, freeze_backbone=False
     )
     assert not stage.cache_features
+
+
+def test_with_the_datamodule_the_training_set_is_encoded_once_before_the_first_epoch(
+    tiny_sim_root: Path, tmp_path: Path
+) -> None:
+    def datamodule() -> NavigationDataModule:
+        return NavigationDataModule(
+            root=str(tiny_sim_root),
+            name="sim",
+            width=TINY_SIZE[0],
+            height=TINY_SIZE[1],
+            history=1,
+            step=1,
+            future=False,
+            batch_size=4,
+            cache_dir=str(tmp_path),
+        )
+
+    features = 2 * TINY_SIZE[0] * TINY_SIZE[1]
+    stages = {}
+    for cached in (True, False):
+        stages[cached] = stage_two(cached, features)
+        dm = datamodule()
+        trainer(3).fit(stages[cached], datamodule=dm)
+    sizes = {split: len(dm.datasets[split]) for split in ("training", "validation")}
+    assert stages[True].backbone.encoded == sizes["training"] + sizes["validation"]
+    assert stages[False].backbone.encoded > 2 * stages[True].backbone.encoded
+    for (name, a), (_, b) in zip(
+        stages[True].heads.state_dict().items(),
+        stages[False].heads.state_dict().items(),
+        strict=True,
+    ):
+        torch.testing.assert_close(a, b, msg=name)

@@ -94,6 +94,11 @@ def load_policy(
     trained = load_trained(ckpt)
     policy = policy_from_trained(trained.module, trained.config.data, warmup, streaming)
     system = str(trained.config.get("system", "model"))
+    if not policy.has_steer:
+        raise MulvprlError(
+            f"ckpt={ckpt}: system {system!r} has no steering head; fly a system that steers "
+            "and pass this one as coll_ckpt=PATH"
+        )
     combined: Policy = policy
     if coll_ckpt:
         coll = load_trained(coll_ckpt)

@@ -138,6 +138,7 @@ class StreamingPolicy:
         with torch.inference_mode():
             probe = self.module(torch.zeros(1, history + 1, 1, *self.image_size))
         self.has_coll = "coll" in probe
+        self.has_steer = "steer" in probe
         self._zero_item = self._item(torch.zeros(1, 1, *self.image_size))
         self.reset()
 
@@ -196,7 +197,9 @@ class StreamingPolicy:
     def __call__(self, frame: np.ndarray) -> Prediction:
         out = self.outputs(frame)
         coll = float(torch.sigmoid(out["coll"][0])) if "coll" in out else None
-        return Prediction(steer=float(out["steer"][0]), coll_prob=coll)
+        # A collision-only system (an ablation without RegProj) steers nothing: 0.
+        steer = float(out["steer"][0]) if "steer" in out else 0.0
+        return Prediction(steer=steer, coll_prob=coll)
 
 
 class CombinedPolicy:
