@@ -17,6 +17,7 @@ import shutil
 import time
 from pathlib import Path
 
+from mulvprl.allocator import keep_freed_memory
 from mulvprl.datamodules import NavigationDataModule
 
 RESULTS = Path(__file__).resolve().parent / "results"
@@ -57,6 +58,7 @@ def main() -> None:
         from mulvprl.sim import record_dataset
 
         record_dataset(data, scale=args.scale, seed=0, width=324, height=244, progress=False)
+    keep_freed_memory()  # as mulvprl-train does
     shutil.rmtree(cache, ignore_errors=True)
     dm = datamodule(data, cache, 0)
     start = time.perf_counter()

@@ -4,7 +4,8 @@ epoch, reused after). Real Lightning fits at 324×244, batch 48, the default pre
 
     .venv/bin/python bench/bench_stage2.py [--epochs 2]
 
-Whole epochs (every training sample once): an epoch cut short by `limit_train_batches` would see
+Each configuration runs in a fresh process (a fit leaves the heap in a state that slowed the
+next fit's first pass by half). Whole epochs (every training sample once): an epoch cut short by `limit_train_batches` would see
 mostly samples the cache has not stored yet.
 
 Uses the dataset of bench_data.py (outputs/bench/sim-small-324x244, recorded if absent). Writes
@@ -15,6 +16,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import subprocess
+import sys
 import time
 from functools import partial
 from pathlib import Path
@@ -22,6 +25,7 @@ from pathlib import Path
 import lightning.pytorch as pl
 import torch
 
+from mulvprl.allocator import keep_freed_memory
 from mulvprl.datamodules import NavigationDataModule
 from mulvprl.lightning_modules import SupervisedStage
 from mulvprl.losses import BetaSchedule
@@ -102,11 +106,17 @@ def epoch_times(cache_features: bool, epochs: int) -> tuple[float, list[float]]:
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--epochs", type=int, default=2)
+    parser.add_argument("--one", choices=["cached", "recomputed"], help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.one:  # one configuration, in this fresh process; prints its times as JSON
+        keep_freed_memory()  # as mulvprl-train does
+        print(json.dumps(epoch_times(args.one == "cached", args.epochs)))
+        return
     rows, setup = {}, {}
-    for cached in (False, True):
-        name = "cached" if cached else "recomputed"
-        setup[name], rows[name] = epoch_times(cached, args.epochs)
+    for name in ("recomputed", "cached"):
+        command = [sys.executable, __file__, "--one", name, "--epochs", str(args.epochs)]
+        out = subprocess.run(command, capture_output=True, text=True, check=True).stdout
+        setup[name], rows[name] = json.loads(out.strip().splitlines()[-1])
         print(name, f"{setup[name]:.2f}", [f"{s:.2f}" for s in rows[name]], flush=True)
     later = {k: min(v[1:]) for k, v in rows.items()}
     result = {

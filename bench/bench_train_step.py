@@ -1,9 +1,11 @@
 """MulVPRL stage-I training step at 324×244, batch 48 (240 frames forward and backward): a plain
 eager fp32 NCHW reference against the project's defaults (channels-last; bf16 autocast where the
-hardware has it natively, `mulvprl.apps.precision`) and the options on top (fused Adam,
-torch.compile), with the GFLOP/s achieved against a large matmul's in the same run.
+hardware has it natively, `mulvprl.precision`; freed memory kept for reuse, `mulvprl.allocator`)
+and the options on top (fused Adam, torch.compile), with the GFLOP/s achieved against a large
+matmul's in the same run.
 
     .venv/bin/python bench/bench_train_step.py [--compile]          # the CPU
+    .venv/bin/python bench/bench_train_step.py --profile            # where the default's time goes
     python bench/bench_train_step.py --device cuda --batch 48 256 --compile   # a GPU (bench/gpu.sh)
 
 Writes bench/results/train_step.json (train_step_cuda.json on a GPU); on a GPU also the peak
@@ -19,11 +21,13 @@ from pathlib import Path
 
 import torch
 
+from mulvprl.allocator import keep_freed_memory
 from mulvprl.losses import supcon_loss, supcr_loss
 from mulvprl.models import GRUTemporal, KerasLinear, MulVPRLEncoder, ProspectiveBackbone
 
 RESULTS = Path(__file__).resolve().parent / "results"
 GFLOP_PER_FRAME_324x244 = 0.46  # forward + backward of the encoder (issue 8)
+KEPT = "heap kept: "
 
 
 def backbone(size: tuple[int, int], channels_last: bool) -> ProspectiveBackbone:
@@ -38,6 +42,17 @@ def backbone(size: tuple[int, int], channels_last: bool) -> ProspectiveBackbone:
         trunk = net.encoder.trunk
         trunk.forward = lambda x, t=trunk: t.blocks(t.pool(t.stem(x)))
     return net
+
+
+def random_batch(b: int, size: tuple[int, int]) -> tuple[torch.Tensor, ...]:
+    """Observed frames, future frame, labels and task flags (a third collision samples)."""
+    g = torch.Generator().manual_seed(0)
+    return (
+        torch.rand(b, 4, 1, *size, generator=g),
+        torch.rand(b, 1, *size, generator=g),
+        torch.rand(b, generator=g),
+        (torch.arange(b) % 3 == 0).long(),
+    )
 
 
 def sync(device: str) -> None:
@@ -86,6 +101,20 @@ def step_time(
     return min(times), memory
 
 
+def profile_default(size: tuple[int, int], batch: tuple[torch.Tensor, ...], device: str) -> str:
+    """The default configuration's step under torch.profiler: the ops that take the time."""
+    from torch.profiler import ProfilerActivity, profile
+
+    keep_freed_memory()
+    net = backbone(size, channels_last=True)
+    step_time(net, batch, device, True, False, False, repeats=1)  # warm-up
+    activities = [ProfilerActivity.CPU] + ([ProfilerActivity.CUDA] if device == "cuda" else [])
+    with profile(activities=activities) as prof:
+        step_time(net, batch, device, True, False, False, repeats=1)
+    sort = "self_cuda_time_total" if device == "cuda" else "self_cpu_time_total"
+    return prof.key_averages().table(sort_by=sort, row_limit=15)
+
+
 def matmul_gflops(device: str, dtype: torch.dtype, n: int = 4096) -> float:
     a = torch.randn(n, n, device=device, dtype=dtype)
     b = torch.randn(n, n, device=device, dtype=dtype)
@@ -105,31 +134,38 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--device", default="cpu", choices=["cpu", "cuda"])
     parser.add_argument("--compile", action="store_true", help="also time torch.compile")
+    parser.add_argument("--profile", action="store_true", help="only profile the default")
     args = parser.parse_args()
     size, device = tuple(args.size), args.device
-    configs = [  # name, channels_last, autocast, compile, fused Adam
+    if args.profile:
+        table = profile_default(size, random_batch(args.batch[0], size), device)
+        RESULTS.mkdir(exist_ok=True)
+        (RESULTS / f"train_step_profile_{device}.txt").write_text(table + "\n")
+        print(table)
+        return
+    # name, channels_last, autocast, compile, fused Adam; the heap is kept (as mulvprl-train's
+    # keep_freed_memory does) from the first KEPT row on: glibc's malloc cannot be put back.
+    configs = [
         ("eager fp32 NCHW (reference)", False, False, False, False),
         ("channels-last fp32", True, False, False, False),
-        ("channels-last + bf16 autocast (default)", True, True, False, False),
-        ("channels-last + bf16 + fused Adam", True, True, False, True),
+        ("channels-last + bf16 autocast", True, True, False, False),
+        (KEPT + "channels-last fp32 (default without native bf16)", True, False, False, False),
+        (KEPT + "channels-last + bf16 autocast (default)", True, True, False, False),
+        (KEPT + "channels-last + bf16 + fused Adam", True, True, False, True),
     ]
     if args.compile:
-        configs.append(("channels-last + bf16 + torch.compile", True, True, True, False))
+        configs.append((KEPT + "channels-last + bf16 + torch.compile", True, True, True, False))
     peak = {
         "fp32": matmul_gflops(device, torch.float32),
         "bf16": matmul_gflops(device, torch.bfloat16),
     }
-    rows = []
+    rows, kept = [], False
     for b in args.batch:
-        g = torch.Generator().manual_seed(0)
-        batch = (
-            torch.rand(b, 4, 1, *size, generator=g),
-            torch.rand(b, 1, *size, generator=g),
-            torch.rand(b, generator=g),
-            (torch.arange(b) % 3 == 0).long(),
-        )
+        batch = random_batch(b, size)
         gflop = GFLOP_PER_FRAME_324x244 * 5 * b * (size[0] * size[1]) / (244 * 324)
         for name, channels_last, autocast, compiled, fused in configs:
+            if name.startswith(KEPT) and not kept:
+                kept = keep_freed_memory()
             net = backbone(size, channels_last)
             seconds, memory = step_time(net, batch, device, autocast, compiled, fused, args.repeats)
             rows.append(

@@ -18,3 +18,6 @@ seed: 0
 resume: true
 # Print the results table at the end.
 report: true
+# Reuse freed CPU memory instead of handing it back to the OS every step (glibc only;
+# mulvprl.allocator): ~1.8x faster CPU training steps, the process keeps its peak memory.
+keep_freed_memory: true

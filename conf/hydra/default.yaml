@@ -22,6 +22,7 @@ job:
         - data
         - resume
         - report
+        - keep_freed_memory
         - logger
         - callbacks
         - paths.root_dir

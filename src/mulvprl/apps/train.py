@@ -21,6 +21,7 @@ from hydra.utils import instantiate
 from lightning.pytorch.utilities import rank_zero_only
 from omegaconf import DictConfig, OmegaConf, open_dict
 
+from mulvprl.allocator import keep_freed_memory
 from mulvprl.apps.loggers import build_loggers, finish_loggers
 from mulvprl.apps.report import print_results
 from mulvprl.apps.run_dir import (
@@ -86,6 +87,8 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
         log.info(f"Run already finished; results in {metrics_path} (resume=false to train again)")
         return read_json(metrics_path) or {}
 
+    if cfg.get("keep_freed_memory", False):
+        keep_freed_memory()
     run_info = {"system": cfg.system, "data": cfg.data.name, "seed": cfg.seed}
     config = OmegaConf.to_container(cfg, resolve=True)
     datamodule = instantiate(cfg.data)
