@@ -5,8 +5,8 @@ epoch, reused after). Real Lightning fits at 324×244, batch 48, the default pre
     .venv/bin/python bench/bench_stage2.py [--epochs 2]
 
 Each configuration runs in a fresh process (a fit leaves the heap in a state that slowed the
-next fit's first pass by half). Whole epochs (every training sample once): an epoch cut short by `limit_train_batches` would see
-mostly samples the cache has not stored yet.
+next fit's first pass by half). Whole epochs (every training sample once): an epoch cut short by
+`limit_train_batches` would see mostly samples the cache has not stored yet.
 
 Uses the dataset of bench_data.py (outputs/bench/sim-small-324x244, recorded if absent). Writes
 bench/results/stage2.json.
