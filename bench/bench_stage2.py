@@ -1,6 +1,7 @@
 """Stage II epoch time: the frozen MulVPRL backbone re-run on every batch against the cached
-frozen features (`SupervisedStage(cache_features=True)`, the default: computed in the first
-epoch, reused after). Real Lightning fits at 324×244, batch 48, the default precision.
+frozen features (`SupervisedStage(cache_features=True)`, the default: computed once when training
+starts, reused after). Real Lightning fits at 324×244, batch 48, with bf16 autocast where native
+(what `mixed_precision=true` gives).
 
     .venv/bin/python bench/bench_stage2.py [--epochs 2]
 
@@ -90,7 +91,7 @@ def epoch_times(cache_features: bool, epochs: int) -> tuple[float, list[float]]:
     timer = EpochTimer()
     trainer = pl.Trainer(
         accelerator="cpu",
-        precision=auto_precision("cpu"),
+        precision=auto_precision("cpu", mixed=True),
         max_epochs=epochs,
         limit_val_batches=0,
         logger=False,
@@ -121,7 +122,7 @@ def main() -> None:
     later = {k: min(v[1:]) for k, v in rows.items()}
     result = {
         "command": f"python bench/bench_stage2.py --epochs {args.epochs}",
-        "precision": auto_precision("cpu"),
+        "precision": auto_precision("cpu", mixed=True),
         "threads": torch.get_num_threads(),
         "before_first_epoch_seconds": setup,
         "epoch_seconds": rows,

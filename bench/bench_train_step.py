@@ -101,16 +101,18 @@ def step_time(
     return min(times), memory
 
 
-def profile_default(size: tuple[int, int], batch: tuple[torch.Tensor, ...], device: str) -> str:
-    """The default configuration's step under torch.profiler: the ops that take the time."""
+def profile_default(
+    size: tuple[int, int], batch: tuple[torch.Tensor, ...], device: str, autocast: bool
+) -> str:
+    """The default step (or with bf16 autocast) under torch.profiler: the ops that take the time."""
     from torch.profiler import ProfilerActivity, profile
 
     keep_freed_memory()
     net = backbone(size, channels_last=True)
-    step_time(net, batch, device, True, False, False, repeats=1)  # warm-up
+    step_time(net, batch, device, autocast, False, False, repeats=1)  # warm-up
     activities = [ProfilerActivity.CPU] + ([ProfilerActivity.CUDA] if device == "cuda" else [])
     with profile(activities=activities) as prof:
-        step_time(net, batch, device, True, False, False, repeats=1)
+        step_time(net, batch, device, autocast, False, False, repeats=1)
     sort = "self_cuda_time_total" if device == "cuda" else "self_cpu_time_total"
     return prof.key_averages().table(sort_by=sort, row_limit=15)
 
@@ -135,12 +137,14 @@ def main() -> None:
     parser.add_argument("--device", default="cpu", choices=["cpu", "cuda"])
     parser.add_argument("--compile", action="store_true", help="also time torch.compile")
     parser.add_argument("--profile", action="store_true", help="only profile the default")
+    parser.add_argument("--bf16", action="store_true", help="profile with bf16 autocast")
     args = parser.parse_args()
     size, device = tuple(args.size), args.device
     if args.profile:
-        table = profile_default(size, random_batch(args.batch[0], size), device)
+        table = profile_default(size, random_batch(args.batch[0], size), device, args.bf16)
         RESULTS.mkdir(exist_ok=True)
-        (RESULTS / f"train_step_profile_{device}.txt").write_text(table + "\n")
+        name = f"train_step_profile_{device}{'_bf16' if args.bf16 else ''}.txt"
+        (RESULTS / name).write_text(table + "\n")
         print(table)
         return
     # name, channels_last, autocast, compile, fused Adam; the heap is kept (as mulvprl-train's
@@ -149,8 +153,8 @@ def main() -> None:
         ("eager fp32 NCHW (reference)", False, False, False, False),
         ("channels-last fp32", True, False, False, False),
         ("channels-last + bf16 autocast", True, True, False, False),
-        (KEPT + "channels-last fp32 (default without native bf16)", True, False, False, False),
-        (KEPT + "channels-last + bf16 autocast (default)", True, True, False, False),
+        (KEPT + "channels-last fp32 (default)", True, False, False, False),
+        (KEPT + "channels-last + bf16 autocast (mixed_precision=true)", True, True, False, False),
         (KEPT + "channels-last + bf16 + fused Adam", True, True, False, True),
     ]
     if args.compile:

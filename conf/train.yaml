@@ -18,6 +18,10 @@ seed: 0
 resume: true
 # Print the results table at the end.
 report: true
+# bf16 autocast where the hardware has native bfloat16 (trainer.precision, mulvprl.precision):
+# ~2.6x faster CPU steps at 324x244, but bf16-trained quickstart models flew worse than float32
+# ones in all 4 seeds compared (docs/BENCHMARKS.md), so it is opt-in.
+mixed_precision: false
 # Reuse freed CPU memory instead of handing it back to the OS every step (glibc only;
 # mulvprl.allocator): ~1.8x faster CPU training steps, the process keeps its peak memory.
 keep_freed_memory: true

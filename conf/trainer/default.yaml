@@ -3,8 +3,9 @@
 _target_: lightning.pytorch.Trainer
 accelerator: auto
 devices: 1
-# bf16-mixed where bfloat16 is native (recent GPUs; CPUs with AVX512-BF16/AMX), else 32-true.
-precision: ${auto_precision:${.accelerator}}
+# 32-true unless mixed_precision=true: then bf16-mixed where bfloat16 is native (Ampere+ GPUs,
+# CPUs with AVX512-BF16/AMX), else 32-true. A value set here (trainer.precision=...) wins.
+precision: ${auto_precision:${.accelerator},${mixed_precision}}
 max_epochs: null
 max_steps: -1
 limit_train_batches: null

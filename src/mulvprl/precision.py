@@ -1,5 +1,6 @@
-"""Mixed precision: bfloat16 autocast by default where the hardware computes it natively, with
-the precision-sensitive parts (embeddings, projections, heads, losses) kept in float32."""
+"""Mixed precision: bfloat16 autocast where the hardware computes it natively (opt-in,
+`mixed_precision=true`), with the precision-sensitive parts (embeddings, projections, heads,
+losses) kept in float32."""
 
 from __future__ import annotations
 
@@ -25,10 +26,15 @@ def native_bf16(device: str) -> bool:
     return any(getattr(torch.cpu, name, lambda: False)() for name in checks)
 
 
-def auto_precision(accelerator: str) -> str:
-    """`trainer.precision` for `accelerator`: "bf16-mixed" where bfloat16 is native (Ampere or
-    newer GPUs; CPUs with AVX512-BF16 or AMX, where it is ~3× faster than float32 for the
-    ResNet8 step, docs/BENCHMARKS.md), else "32-true". Losses and heads stay float32 either way."""
+def auto_precision(accelerator: str, mixed: bool = True) -> str:
+    """`trainer.precision` for `accelerator`: with `mixed`, "bf16-mixed" where bfloat16 is native
+    (Ampere or newer GPUs; CPUs with AVX512-BF16 or AMX, where the MulVPRL step is ~2.6× faster
+    than float32, docs/BENCHMARKS.md), else "32-true". Losses and heads stay float32 either way.
+
+    The train config passes `mixed=${mixed_precision}`, false by default: bf16-trained quickstart
+    models flew the simulator's corridors worse than float32 ones in all four seeds compared."""
+    if not mixed:
+        return "32-true"
     if accelerator in ("gpu", "cuda") or (accelerator == "auto" and torch.cuda.is_available()):
         device = "cuda"
     elif accelerator in ("cpu", "auto"):

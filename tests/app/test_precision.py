@@ -1,4 +1,5 @@
-"""The default trainer precision follows the hardware: bfloat16 autocast only where it is native."""
+"""Training precision: float32 by default; with mixed_precision=true, bfloat16 autocast only where
+the hardware has it natively."""
 
 from __future__ import annotations
 
@@ -20,11 +21,20 @@ def cpu_bf16(monkeypatch: pytest.MonkeyPatch):
 
 
 @pytest.mark.parametrize(("native", "expected"), [(True, "bf16-mixed"), (False, "32-true")])
-def test_cpu_precision_follows_native_bf16(cpu_bf16, native: bool, expected: str) -> None:
+def test_mixed_precision_follows_native_bf16_on_the_cpu(cpu_bf16, native: bool, expected) -> None:
     cpu_bf16(native)
     assert auto_precision("cpu") == expected
     assert auto_precision("auto") == expected
-    assert compose_config("data.root=/x", "trainer=cpu").trainer.precision == expected
+    cfg = compose_config("data.root=/x", "trainer=cpu", "mixed_precision=true")
+    assert cfg.trainer.precision == expected
+
+
+def test_float32_is_the_default_even_where_bf16_is_native(cpu_bf16) -> None:
+    cpu_bf16(True)
+    assert auto_precision("cpu", mixed=False) == "32-true"
+    for trainer in ("default", "cpu", "gpu", "ddp", "ddp_cpu"):
+        cfg = compose_config("data.root=/x", f"trainer={trainer}")
+        assert cfg.trainer.precision == "32-true", trainer
 
 
 def test_gpu_precision_follows_the_gpu(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -38,5 +48,5 @@ def test_gpu_precision_follows_the_gpu(monkeypatch: pytest.MonkeyPatch) -> None:
 
 def test_other_accelerators_and_explicit_settings_keep_float32_or_what_is_asked() -> None:
     assert auto_precision("mps") == "32-true"
-    cfg = compose_config("data.root=/x", "trainer.precision=32-true")
-    assert cfg.trainer.precision == "32-true"
+    cfg = compose_config("data.root=/x", "mixed_precision=true", "trainer.precision=16-mixed")
+    assert cfg.trainer.precision == "16-mixed"
