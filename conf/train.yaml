@@ -19,7 +19,7 @@ resume: true
 # Print the results table at the end.
 report: true
 # bf16 autocast where the hardware has native bfloat16 (trainer.precision, mulvprl.precision):
-# ~2.6x faster CPU steps at 324x244, but bf16-trained quickstart models flew worse than float32
+# ~2.5x faster CPU steps at 324x244, but bf16-trained quickstart models flew worse than float32
 # ones in all 4 seeds compared (docs/BENCHMARKS.md), so it is opt-in.
 mixed_precision: false
 # Reuse freed CPU memory instead of handing it back to the OS every step (glibc only;

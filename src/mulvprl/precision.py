@@ -28,7 +28,7 @@ def native_bf16(device: str) -> bool:
 
 def auto_precision(accelerator: str, mixed: bool = True) -> str:
     """`trainer.precision` for `accelerator`: with `mixed`, "bf16-mixed" where bfloat16 is native
-    (Ampere or newer GPUs; CPUs with AVX512-BF16 or AMX, where the MulVPRL step is ~2.6× faster
+    (Ampere or newer GPUs; CPUs with AVX512-BF16 or AMX, where the MulVPRL step is ~2.5× faster
     than float32, docs/BENCHMARKS.md), else "32-true". Losses and heads stay float32 either way.
 
     The train config passes `mixed=${mixed_precision}`, false by default: bf16-trained quickstart
