@@ -6,12 +6,14 @@ torchvision ImageNet state dict saved to a local file loads; nothing is download
 
 from __future__ import annotations
 
+from functools import partial
 from pathlib import Path
 
 import torch
 from torch import nn
 
 from mulvprl.errors import CheckpointError, MulvprlError
+from mulvprl.models.checkpointing import Checkpointable, conv_bn_relu_pool
 
 _LAYERS = {18: (2, 2, 2, 2), 34: (3, 4, 6, 3)}
 
@@ -39,7 +41,7 @@ class BasicBlock(nn.Module):
         return self.relu(self.bn2(self.conv2(y)) + identity)
 
 
-class ResNetEncoder(nn.Module):
+class ResNetEncoder(Checkpointable, nn.Module):
     """ResNet trunk with global average pooling: (N, C, H, W) → (N, 512), any input size.
 
     Random initialisation (torchvision's scheme) unless `weights_path` names a local state dict;
@@ -75,9 +77,16 @@ class ResNetEncoder(nn.Module):
             self.load_weights(weights_path)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        x = self.maxpool(self.relu(self.bn1(self.conv1(x))))
-        x = self.layer4(self.layer3(self.layer2(self.layer1(x))))
+        x = self.run_segment(
+            self.stem, x, checkpointed=partial(conv_bn_relu_pool, self.conv1, self.bn1, self.maxpool)
+        )
+        for layer in (self.layer1, self.layer2, self.layer3, self.layer4):
+            for block in layer:
+                x = self.run_segment(block, x)
         return self.avgpool(x).flatten(1)
+
+    def stem(self, x: torch.Tensor) -> torch.Tensor:
+        return self.maxpool(self.relu(self.bn1(self.conv1(x))))
 
     def load_weights(self, path: str) -> None:
         """Load a local state dict with strict key and shape checks (see the class docstring)."""

@@ -8,6 +8,7 @@ import torch
 from torch import nn
 
 from mulvprl.errors import MulvprlError
+from mulvprl.models.checkpointing import Checkpointable
 from mulvprl.models.layers import SameConv2d, keras_batchnorm2d
 
 
@@ -29,7 +30,7 @@ class ResidualBlock(nn.Module):
         return y + self.shortcut(x)
 
 
-class ResNet8Trunk(nn.Module):
+class ResNet8Trunk(Checkpointable, nn.Module):
     """Convolutional part of ResNet8: (N, C, H, W) → (N, 128, H', W'), see `output_shape`.
 
     Layer for layer as DroNet's Keras `resnet8`: conv 5×5/32 stride 2 'same', max-pool 3×3
@@ -51,8 +52,13 @@ class ResNet8Trunk(nn.Module):
         self.to(memory_format=torch.channels_last)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        x = x.contiguous(memory_format=torch.channels_last)
-        return self.blocks(self.pool(self.stem(x)))
+        x = self.run_segment(self.stem_and_pool, x.contiguous(memory_format=torch.channels_last))
+        for block in self.blocks:
+            x = self.run_segment(block, x)
+        return x
+
+    def stem_and_pool(self, x: torch.Tensor) -> torch.Tensor:
+        return self.pool(self.stem(x))
 
     def output_shape(self, input_size: tuple[int, int]) -> tuple[int, int, int]:
         """(C, H, W) of the output for an (H, W) input, without running the network."""
