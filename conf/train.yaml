@@ -25,3 +25,10 @@ mixed_precision: false
 # Reuse freed CPU memory instead of handing it back to the OS every step (glibc only;
 # mulvprl.allocator): ~1.8x faster CPU training steps, the process keeps its peak memory.
 keep_freed_memory: true
+# Host memory on CPU (mulvprl.memory): before each stage the peak of a training step is estimated;
+# above budget_gb (or the memory available) the encoders recompute their activations in the
+# backward pass instead of keeping them (checkpointing: auto | always | never), and a step that
+# still does not fit stops with a one-line error before training.
+memory:
+  budget_gb: 16
+  checkpointing: auto

@@ -70,9 +70,10 @@ def probe_batch(
     return batch
 
 
-def saved_activations(model: nn.Module, run: Callable[[], object]) -> tuple[int, int | None, int]:
-    """(plain, checkpointed or None, largest): bytes of the tensors autograd saves while `run()`
-    does `model`'s forward pass, each storage once, parameters and buffers left out."""
+def saved_activations(model: nn.Module, run: Callable[[], object]) -> tuple[int, int | None]:
+    """Peak activation bytes of `model`'s training step whose forward pass `run()` does, plain
+    and checkpointed (None without checkpointable segments): the tensors autograd saves, each
+    storage once, parameters and buffers left out, and the gradients alive beside them."""
     state = {t.untyped_storage().data_ptr() for t in [*model.parameters(), *model.buffers()]}
     saved: dict[int, tuple[int, int | None]] = {}  # storage → (bytes, segment or None)
     boundaries: dict[int, int] = {}  # storage → bytes of the segments' inputs
@@ -105,15 +106,20 @@ def saved_activations(model: nn.Module, run: Callable[[], object]) -> tuple[int,
     plain = sum(size for size, _ in saved.values())
     largest = max((size for size, _ in saved.values()), default=0)
     if count[0] == 0:
-        return plain + 2 * largest, None, largest
-    per_segment = [0] * count[0]
+        return plain + 2 * largest, None
+    # Checkpointed: the segments' inputs and what lies outside any segment stay alive; one
+    # segment's activations at a time are recomputed, next to gradients of its largest size.
+    per_segment, biggest = [0] * count[0], [0] * count[0]
     outside = dict(boundaries)
     for ptr, (size, seg) in saved.items():
         if seg is None:
             outside[ptr] = size
         elif seg >= 0:
             per_segment[seg] += size
-    return plain + 2 * largest, sum(outside.values()) + max(per_segment) + 2 * largest, largest
+            biggest[seg] = max(biggest[seg], size)
+    recomputed = max(s + 2 * b for s, b in zip(per_segment, biggest, strict=True))
+    kept = sum(outside.values())
+    return plain + 2 * largest, kept + max(recomputed, 2 * max(outside.values(), default=0))
 
 
 def estimate(
@@ -129,12 +135,8 @@ def estimate(
     Measured on a copy of the stage, under a forked random generator: the stage, its running
     statistics and the random stream of the run stay as they were.
     """
-    probe = copy.deepcopy(stage).train()
     height, width = image_size
-    batch = probe_batch(PROBE_BATCH, frames, height, width, future)
-    with torch.random.fork_rng(devices=[]), running_stats_frozen(probe):
-        plain, checkpointed, _ = saved_activations(probe, lambda: probe.training_loss(batch))
-    del probe
+    plain, checkpointed = _probe(copy.deepcopy(stage).train(), frames, height, width, future)
     scale = batch_size / PROBE_BATCH
     parameters = sum(t.nbytes for t in [*stage.parameters(), *stage.buffers()])
     trainable = sum(p.nbytes for p in stage.parameters() if p.requires_grad)
@@ -147,6 +149,12 @@ def estimate(
         activations=round(plain * scale),
         checkpointed=None if checkpointed is None else round(checkpointed * scale),
     )
+
+
+def _probe(copied: nn.Module, frames: int, height: int, width: int, future: bool) -> tuple:
+    batch = probe_batch(PROBE_BATCH, frames, height, width, future)
+    with torch.random.fork_rng(devices=[]), running_stats_frozen(copied):
+        return saved_activations(copied, lambda: copied.training_loss(batch))
 
 
 def plan_checkpointing(

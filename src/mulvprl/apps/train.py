@@ -18,6 +18,7 @@ import lightning.pytorch as pl
 from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from hydra.utils import instantiate
+from lightning.pytorch.accelerators import CPUAccelerator
 from lightning.pytorch.utilities import rank_zero_only
 from omegaconf import DictConfig, OmegaConf, open_dict
 
@@ -34,6 +35,7 @@ from mulvprl.apps.run_dir import (
 )
 from mulvprl.errors import exit_on_user_error
 from mulvprl.lightning_modules import AtomicCheckpointIO, ResumeState, RunConfig
+from mulvprl.memory import GIB, estimate, plan_checkpointing
 from mulvprl.models import count_parameters
 
 log = logging.getLogger(__name__)
@@ -70,6 +72,25 @@ def build_callbacks(
         key=lambda c: not isinstance(c, pl.callbacks.ModelCheckpoint) or c.monitor is None
     )
     return [*callbacks, ResumeState(), RunConfig(config, stage)]
+
+
+def fit_in_memory(
+    cfg: DictConfig, what: str, module: pl.LightningModule, trainer: pl.Trainer
+) -> None:
+    """On CPU: checkpoint the encoders' activations where a training step would exceed
+    `memory.budget_gb` (shared by the processes of a run), or stop before training where even
+    that does not fit (mulvprl.memory)."""
+    if not isinstance(trainer.accelerator, CPUAccelerator):
+        return
+    data = cfg.data
+    height, width = (int(v) for v in data.image_size)
+    estimated = estimate(module, data.batch_size, data.history + 1, (height, width), data.future)
+    budget = cfg.memory.budget_gb / max(1, trainer.num_devices)
+    on = plan_checkpointing(module, estimated, budget, cfg.memory.checkpointing, what)
+    log.info(
+        f"{what}: estimated peak memory {estimated.total(on) / GIB:.1f} GiB"
+        + (f" with activation checkpointing ({estimated.total() / GIB:.1f} without)" if on else "")
+    )
 
 
 def train(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
@@ -118,6 +139,8 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
             plugins=[AtomicCheckpointIO()],
         )
         if done is None:
+            what = f"experiment={run_info['system']} data={cfg.data.name} stage {name}"
+            fit_in_memory(cfg, what, module, trainer)
             resume_from = resumable_checkpoint(stage_dir)
             trainer.fit(module, datamodule=datamodule, ckpt_path=resume_from)
             best[name] = trainer.checkpoint_callback.best_model_path or str(stage_dir / "last.ckpt")

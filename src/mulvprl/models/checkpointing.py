@@ -102,7 +102,7 @@ def conv_bn_relu_pool(
 
 class _ConvBNReLUPool(torch.autograd.Function):
     @staticmethod
-    def forward(ctx, x, conv_weight, bn_weight, bn_bias, conv, bn, pool):  # noqa: ANN001
+    def forward(ctx, x, conv_weight, bn_weight, bn_bias, conv, bn, pool):
         y = conv(x)
         var, mean = torch.var_mean(y, dim=(0, 2, 3), correction=0)
         out = pool(F.relu(bn(y), inplace=True))
@@ -111,7 +111,7 @@ class _ConvBNReLUPool(torch.autograd.Function):
         return out
 
     @staticmethod
-    def backward(ctx, grad_out):  # noqa: ANN001
+    def backward(ctx, grad_out):
         x, conv_weight, gamma, beta, mean, invstd = ctx.saved_tensors
         chunks = list(zip(x.split(STEM_CHUNK), grad_out.split(STEM_CHUNK), strict=True))
         shape = (1, -1, 1, 1)
@@ -119,8 +119,10 @@ class _ConvBNReLUPool(torch.autograd.Function):
         def grad_pre_relu(xc: torch.Tensor, gc: torch.Tensor) -> tuple[torch.Tensor, ...]:
             """(dL/d bn-output, normalised conv output) of one chunk, recomputed."""
             with torch.no_grad():
-                xhat = (F.conv2d(xc, conv_weight, None, ctx.conv.stride, ctx.conv.padding)
-                        - mean.view(shape)) * invstd.view(shape)
+                xhat = (
+                    F.conv2d(xc, conv_weight, None, ctx.conv.stride, ctx.conv.padding)
+                    - mean.view(shape)
+                ) * invstd.view(shape)
                 a = (xhat * gamma.view(shape) + beta.view(shape)).relu_()
             with torch.enable_grad():
                 a.requires_grad_()
@@ -139,7 +141,9 @@ class _ConvBNReLUPool(torch.autograd.Function):
         grad_x = []
         for xc, gc in chunks:
             g, xhat = grad_pre_relu(xc, gc)
-            gy = (g - mean_g.view(shape) - xhat * mean_gx.view(shape)) * (gamma * invstd).view(shape)
+            gy = (g - mean_g.view(shape) - xhat * mean_gx.view(shape)) * (gamma * invstd).view(
+                shape
+            )
             with torch.enable_grad():
                 w = conv_weight.detach().requires_grad_()
                 xin = xc.detach().requires_grad_(ctx.needs_input_grad[0])

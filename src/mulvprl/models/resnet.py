@@ -78,7 +78,9 @@ class ResNetEncoder(Checkpointable, nn.Module):
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         x = self.run_segment(
-            self.stem, x, checkpointed=partial(conv_bn_relu_pool, self.conv1, self.bn1, self.maxpool)
+            self.stem,
+            x,
+            checkpointed=partial(conv_bn_relu_pool, self.conv1, self.bn1, self.maxpool),
         )
         for layer in (self.layer1, self.layer2, self.layer3, self.layer4):
             for block in layer:
