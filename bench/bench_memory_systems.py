@@ -2,10 +2,11 @@
 data=dronet: 200×200, batch 32), CPU, fp32, with the app's memory plan (mulvprl.memory: estimate,
 activation checkpointing above `memory.budget_gb`).
 
-    .venv/bin/python bench/bench_memory_systems.py [--systems a,b] [--data hdin,dronet] [--steps 2]
+    flock /work/heavy.lock .venv/bin/python bench/bench_memory_systems.py [--systems a,b] \
+        [--data hdin,dronet] [--steps 2]
 
-Each configuration runs in a fresh process, under `flock /work/heavy.lock` where that file exists
-(one heavy job at a time on a shared machine): the first stage of the system (the one that trains
+Each configuration runs in a fresh process, one after the other (run the script under
+`flock /work/heavy.lock` on a shared machine: one heavy job at a time): the first stage of the system (the one that trains
 the encoder) takes `--steps` optimiser steps on a synthetic batch of the real shape; the peak is
 the process's VmHWM. A configuration whose estimate exceeds `--max-gb` is not run; its estimate
 is reported instead. Writes bench/results/memory_systems.json.
@@ -22,7 +23,6 @@ import time
 from pathlib import Path
 
 OUT = Path(__file__).parent / "results" / "memory_systems.json"
-LOCK = Path("/work/heavy.lock")
 HEAVY = ("deepexplorer_sil", "aco_cl", "vivit_cl", "lstm3d_sl", "mulvprl")
 GIB = 2**30
 
@@ -92,8 +92,6 @@ def measure(system: str, data: str, steps: int, max_gb: float, overrides: list[s
 def run_one(system: str, data: str, args: argparse.Namespace) -> dict:
     command = [sys.executable, __file__, "--one", system, data, "--steps", str(args.steps)]
     command += ["--max-gb", str(args.max_gb), *(f"--set={o}" for o in args.set)]
-    if LOCK.exists():
-        command = ["flock", str(LOCK), *command]
     env = os.environ | {"OMP_NUM_THREADS": str(args.threads), "MKL_NUM_THREADS": str(args.threads)}
     out = subprocess.run(command, capture_output=True, text=True, env=env)
     lines = out.stdout.strip().splitlines()

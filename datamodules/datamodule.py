@@ -84,6 +84,14 @@ class NavigationDataModule(L.LightningDataModule):
         """(H, W) of the frames in every batch."""
         return self.preprocess.output_size
 
+    def frame_cache_bytes(self, splits: Sequence[str] = ("training", "validation")) -> int:
+        """Bytes of the frame caches of `splits` (0 while the dataset does not exist yet): they
+        are memory-mapped, and an epoch reads every page, so a training process holds them."""
+        if not _is_dataset(self.root):
+            return 0
+        height, width = self.image_size
+        return sum(len(t) for split in splits for t in self._split(split)) * height * width
+
     def prepare_data(self) -> None:
         """Rank 0: generate the simulator dataset if asked and absent, then build frame caches."""
         if self.simulate is not None and not _is_dataset(self.root):

@@ -38,12 +38,13 @@ class MemoryEstimate:
     parameters: int  # parameters and buffers
     optimizer: int  # gradients and Adam's two moments of the trainable parameters
     batch: int  # the batch's uint8 and float frames
+    data: int  # datasets held in memory (memory-mapped frame caches, once read)
     activations: int  # saved for backward, plus the largest gradient alive beside them
     checkpointed: int | None  # the same under checkpointing; None: no segment to checkpoint
 
     def total(self, checkpointed: bool = False) -> int:
         acts = self.checkpointed if checkpointed and self.checkpointed is not None else None
-        fixed = self.base + self.parameters + self.optimizer + self.batch
+        fixed = self.base + self.parameters + self.optimizer + self.batch + self.data
         return fixed + (self.activations if acts is None else acts)
 
 
@@ -128,9 +129,11 @@ def estimate(
     frames: int,
     image_size: tuple[int, int],
     future: bool,
+    data_bytes: int = 0,
 ) -> MemoryEstimate:
     """Estimate one training step of `stage` on batches of `batch_size` sequences of `frames`
-    (H, W) frames (and a future frame), from the forward pass of its `training_loss(batch)`.
+    (H, W) frames (and a future frame), from the forward pass of its `training_loss(batch)`;
+    `data_bytes` of datasets will be read into memory meanwhile.
 
     Measured on a copy of the stage, under a forked random generator: the stage, its running
     statistics and the random stream of the run stay as they were.
@@ -146,6 +149,7 @@ def estimate(
         parameters=parameters,
         optimizer=3 * trainable,
         batch=5 * pixels,  # uint8 from the loader, float32 on the device
+        data=data_bytes,
         activations=round(plain * scale),
         checkpointed=None if checkpointed is None else round(checkpointed * scale),
     )

@@ -87,7 +87,7 @@ def test_estimate_leaves_the_stage_and_random_stream_alone() -> None:
 
 def fixed_estimate(activations_gb: float, checkpointed_gb: float | None) -> MemoryEstimate:
     ckpt = None if checkpointed_gb is None else int(checkpointed_gb * GIB)
-    return MemoryEstimate(0, 0, 0, 0, int(activations_gb * GIB), ckpt)
+    return MemoryEstimate(0, 0, 0, 0, 0, int(activations_gb * GIB), ckpt)
 
 
 def encoders(stage: nn.Module) -> list[bool]:

@@ -75,7 +75,11 @@ def build_callbacks(
 
 
 def fit_in_memory(
-    cfg: DictConfig, what: str, module: pl.LightningModule, trainer: pl.Trainer
+    cfg: DictConfig,
+    what: str,
+    module: pl.LightningModule,
+    trainer: pl.Trainer,
+    datamodule: pl.LightningDataModule,
 ) -> None:
     """On CPU: checkpoint the encoders' activations where a training step would exceed
     `memory.budget_gb` (shared by the processes of a run), or stop before training where even
@@ -84,7 +88,10 @@ def fit_in_memory(
         return
     data = cfg.data
     height, width = (int(v) for v in data.image_size)
-    estimated = estimate(module, data.batch_size, data.history + 1, (height, width), data.future)
+    cache = datamodule.frame_cache_bytes() if hasattr(datamodule, "frame_cache_bytes") else 0
+    estimated = estimate(
+        module, data.batch_size, data.history + 1, (height, width), data.future, cache
+    )
     budget = cfg.memory.budget_gb / max(1, trainer.num_devices)
     on = plan_checkpointing(module, estimated, budget, cfg.memory.checkpointing, what)
     log.info(
@@ -140,7 +147,7 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
         )
         if done is None:
             what = f"experiment={run_info['system']} data={cfg.data.name} stage {name}"
-            fit_in_memory(cfg, what, module, trainer)
+            fit_in_memory(cfg, what, module, trainer, datamodule)
             resume_from = resumable_checkpoint(stage_dir)
             trainer.fit(module, datamodule=datamodule, ckpt_path=resume_from)
             best[name] = trainer.checkpoint_callback.best_model_path or str(stage_dir / "last.ckpt")
