@@ -8,8 +8,8 @@ activation checkpointing above `memory.budget_gb`).
 Each configuration runs in a fresh process, one after the other (on a shared machine, under
 `flock /work/heavy.lock`: one heavy job at a time): the first stage of the system (the one that
 trains the encoder) takes `--steps` optimiser steps on a synthetic batch of the real shape; the
-peak is the process's VmHWM. A configuration whose estimate exceeds `--max-gb` is not run; its estimate
-is reported instead. Writes bench/results/memory_systems.json.
+peak is the process's VmHWM. A configuration whose estimate exceeds `--max-gb` is not run; its
+estimate is reported instead. Writes bench/results/memory_systems.json.
 """
 
 from __future__ import annotations
