@@ -12,6 +12,7 @@ BENCHMARKS = [
     "bench_data.py",
     "bench_stage2.py",
     "bench_memory.py",
+    "bench_memory_systems.py",  # the longest: every system's training step at paper sizes
     "bench_streaming.py",
     "bench_systems.py",
 ]
