@@ -10,24 +10,11 @@ from pathlib import Path
 
 import torch
 import torch.nn.functional as F
+from reference_losses import supcon_loss_reference, supcr_loss_reference
 
 from mulvprl.losses import supcon_loss, supcr_loss
-from mulvprl.losses.reference import supcr_loss_reference
 
 RESULTS = Path(__file__).resolve().parent / "results" / "losses.json"
-
-
-def supcon_loss_loop(prospective, future, labels, temperature, batch_size=None):
-    """SupCon with a loop over the positive index j (the reference style)."""
-    n = prospective.shape[0]
-    logits = prospective @ future.mT / temperature
-    log_denominators = logits.logsumexp(dim=1)
-    same = labels[:, None] == labels[None, :]
-    loss = logits.new_zeros(())
-    for j in range(n):
-        mask = same[:, j]
-        loss = loss + ((log_denominators - logits[:, j]) * mask / same.sum(1)).sum()
-    return loss / (batch_size or n)
 
 
 def timed(fn, *inputs, repeats: int = 3) -> tuple[float, float]:
@@ -53,7 +40,7 @@ def main() -> None:
         coll = (torch.rand(b) > 0.5).float()
         for name, fast, ref, y in (
             ("supcr", supcr_loss, supcr_loss_reference, steer),
-            ("supcon", supcon_loss, supcon_loss_loop, coll),
+            ("supcon", supcon_loss, supcon_loss_reference, coll),
         ):
             t_fast, v_fast = timed(fast, p, f, y, 0.25)
             t_ref, v_ref = timed(ref, p, f, y, 0.25, repeats=1 if b == 1024 else 3)

@@ -2,15 +2,12 @@
 
 from .datamodule import NavigationDataModule
 from .frame_cache import FrameCache, open_frame_cache
-from .layout import COLL, SPLITS, STEER, Trajectory, read_experiment, read_split
+from .layout import Trajectory, read_experiment, read_split
 from .preprocess import Preprocess
 from .sampling import SeededBatchSampler
 from .windows import SequenceDataset, collate
 
 __all__ = [
-    "COLL",
-    "SPLITS",
-    "STEER",
     "FrameCache",
     "NavigationDataModule",
     "Preprocess",

@@ -11,18 +11,19 @@ import torch
 from torch.utils.data import DataLoader, DistributedSampler
 
 from mulvprl.errors import DatasetError, MulvprlError
+from mulvprl.tasks import COLL, SPLITS, STEER, TESTING, TRAINING, VALIDATION
 
 from .frame_cache import open_frame_cache
-from .layout import COLL, SPLITS, STEER, Trajectory, read_split
+from .layout import Trajectory, read_split
 from .preprocess import Preprocess
 from .sampling import SeededBatchSampler
 from .windows import SequenceDataset, collate
 
 _STAGE_SPLITS = {
-    "fit": ("training", "validation"),
-    "validate": ("validation",),
-    "test": ("testing",),
-    "predict": ("testing",),
+    "fit": (TRAINING, VALIDATION),
+    "validate": (VALIDATION,),
+    "test": (TESTING,),
+    "predict": (TESTING,),
     None: SPLITS,
 }
 
@@ -120,11 +121,11 @@ class NavigationDataModule(L.LightningDataModule):
                     step=self.step,
                     future=self.future,
                     start=self.start,
-                    mirror=self.mirror_train and split == "training",
+                    mirror=self.mirror_train and split == TRAINING,
                 )
 
     def train_dataloader(self) -> DataLoader:
-        dataset = self._dataset("training")
+        dataset = self._dataset(TRAINING)
         self.train_sampler = SeededBatchSampler(
             dataset.task_of_sample,
             self.batch_size,
@@ -137,7 +138,7 @@ class NavigationDataModule(L.LightningDataModule):
         )
         if len(self.train_sampler) == 0:
             raise DatasetError(
-                f"{self.root / 'training'}: {len(dataset)} training samples give no full batch of "
+                f"{self.root / TRAINING}: {len(dataset)} training samples give no full batch of "
                 f"batch_size={self.batch_size} (lower it, or use longer trajectories / start=pad)"
             )
         epoch, done = self._resume_position()
@@ -146,13 +147,13 @@ class NavigationDataModule(L.LightningDataModule):
         return DataLoader(dataset, batch_sampler=self.train_sampler, **self._loader_kwargs())
 
     def val_dataloader(self) -> DataLoader:
-        return self._eval_loader("validation")
+        return self._eval_loader(VALIDATION)
 
     def test_dataloader(self) -> DataLoader:
-        return self._eval_loader("testing")
+        return self._eval_loader(TESTING)
 
     def predict_dataloader(self) -> DataLoader:
-        return self._eval_loader("testing")
+        return self._eval_loader(TESTING)
 
     def sequential_loader(self, split: str) -> DataLoader:
         """Every sample of `split` once, in dataset order (mirrored copies included for training),
@@ -172,7 +173,7 @@ class NavigationDataModule(L.LightningDataModule):
         Computed over the unmirrored training samples (the mirrored copy would pull the mean
         to 0 by construction).
         """
-        dataset = self._dataset("training")
+        dataset = self._dataset(TRAINING)
         original = ~dataset.mirrored
         labels = dataset.label.astype(np.float64)
         steer = labels[original & (dataset.task_of_sample == STEER)]

@@ -10,13 +10,9 @@ from pathlib import Path
 import numpy as np
 
 from mulvprl.errors import DatasetError
+from mulvprl.tasks import COLL, COLL_FILE, LABEL_FILES, STEER, STEER_FILE
 
-STEER = 0
-COLL = 1
-SPLITS = ("training", "validation", "testing")
 IMAGE_SUFFIXES = frozenset({".png", ".jpg", ".jpeg"})
-STEER_FILE = "sync_steering.txt"
-COLL_FILE = "labels.txt"
 # DroNet's Udacity steering is in radians (up to ±π/2); beyond this a unit mix-up is likely.
 STEER_WARN_ABS = 1.5
 
@@ -63,7 +59,7 @@ def read_experiment(folder: Path) -> Trajectory:
         task, labels = COLL, _read_collision(folder / COLL_FILE)
     else:
         raise DatasetError(f"{folder}: no label file (expected {STEER_FILE} or {COLL_FILE})")
-    label_file = folder / (STEER_FILE if task == STEER else COLL_FILE)
+    label_file = folder / LABEL_FILES[task]
     if len(labels) != len(frames):
         raise DatasetError(
             f"{label_file}: {len(labels)} label rows but {len(frames)} frames in {images}"

@@ -7,8 +7,7 @@ from collections.abc import Iterator
 import numpy as np
 
 from mulvprl.errors import MulvprlError
-
-from .layout import COLL, STEER
+from mulvprl.tasks import COLL, STEER
 
 
 class SeededBatchSampler:

@@ -9,9 +9,10 @@ import torch
 from torch.utils.data import Dataset, default_collate
 
 from mulvprl.errors import DatasetError, MulvprlError
+from mulvprl.tasks import STEER
 
 from .frame_cache import FrameCache
-from .layout import STEER, Trajectory
+from .layout import Trajectory
 
 STARTS = ("skip", "pad")
 

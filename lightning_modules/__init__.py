@@ -10,25 +10,17 @@ from mulvprl.lightning_modules.callbacks import (
 from mulvprl.lightning_modules.contrastive import ContrastiveStage
 from mulvprl.lightning_modules.imitation import ImitationStage
 from mulvprl.lightning_modules.supervised import SupervisedStage
-from mulvprl.lightning_modules.views import (
-    ACOStage,
-    PositivenessStage,
-    SupCRViewStage,
-    TwoViewStage,
-)
+from mulvprl.lightning_modules.views import TwoViewStage
 
 __all__ = [
-    "ACOStage",
     "AtomicCheckpointIO",
     "ContrastiveStage",
     "ImitationStage",
     "LastCheckpoint",
     "PolicyStage",
-    "PositivenessStage",
     "ResumeState",
     "RunConfig",
     "StageModule",
-    "SupCRViewStage",
     "SupervisedStage",
     "TwoViewStage",
 ]

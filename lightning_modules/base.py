@@ -8,7 +8,7 @@ from collections.abc import Callable, Iterable
 import lightning.pytorch as pl
 import torch
 
-from mulvprl.lightning_modules.metrics import NavigationMetrics
+from mulvprl.metrics import NavigationMetrics
 from mulvprl.models import keras_l2_to_weight_decay, weight_decay_groups
 from mulvprl.optim import keras_inverse_time_decay
 

@@ -4,37 +4,29 @@ from __future__ import annotations
 
 import torch
 
-from mulvprl.datamodules import STEER
 from mulvprl.lightning_modules.base import OptimizerFactory, StageModule
-from mulvprl.losses import BetaSchedule, supcon_loss, supcr_loss
+from mulvprl.losses import ProspectiveContrastiveLoss
 from mulvprl.models import ProspectiveBackbone
 
 
 class ContrastiveStage(StageModule):
     """Trains encoder, temporal model and projectors so that the projection of the observed
     frames predicts the encoder embedding of the future frame, ranked by label (SupCR) or by
-    class (SupCon).
-
-    With only one projector (the ablations without ClsProj or RegProj), only its loss is used, at
-    weight 1.
+    class (SupCon), with `loss` (its temperature, β schedule and normalisation).
     """
 
     def __init__(
         self,
         backbone: ProspectiveBackbone,
         optimizer: OptimizerFactory,
-        temperature: float,
-        beta: BetaSchedule,
-        normalise_by_batch: bool = True,
+        loss: ProspectiveContrastiveLoss,
         lr_decay: float = 0.0,
         l2: float = 0.0,
     ) -> None:
         super().__init__(optimizer=optimizer, lr_decay=lr_decay, l2=l2)
-        self.save_hyperparameters(ignore=["backbone", "optimizer", "beta"])
+        self.save_hyperparameters(ignore=["backbone", "optimizer", "loss"])
         self.backbone = backbone
-        self.temperature = temperature
-        self.beta = beta
-        self.normalise_by_batch = normalise_by_batch
+        self.loss = loss
 
     def training_loss(
         self, batch: dict[str, torch.Tensor], beta: float | None = None
@@ -42,29 +34,7 @@ class ContrastiveStage(StageModule):
         """The stage-I loss and its parts for one batch; β from the schedule unless given."""
         projections, future = self.backbone.forward_with_future(batch["frames"], batch["future"])
         projections, future, labels, task = self.gather(projections, future, batch)
-        batch_size = task.shape[0] if self.normalise_by_batch else None
-        steer = task == STEER
-        parts: dict[str, torch.Tensor] = {}
-        if "steer" in projections:
-            parts["supcr"] = supcr_loss(
-                projections["steer"][steer],
-                future[steer],
-                labels[steer],
-                self.temperature,
-                batch_size,
-            )
-        if "coll" in projections:
-            parts["supcon"] = supcon_loss(
-                projections["coll"][~steer],
-                future[~steer],
-                labels[~steer],
-                self.temperature,
-                batch_size,
-            )
-        if beta is None:
-            beta = self.beta(self.current_epoch) if len(parts) == 2 else 1.0
-        parts["loss"] = parts.get("supcr", 0.0) + beta * parts.get("supcon", 0.0)
-        return parts
+        return self.loss(projections, future, labels, task, self.current_epoch, beta)
 
     def gather(
         self,
@@ -88,7 +58,7 @@ class ContrastiveStage(StageModule):
         parts = self.training_loss(batch)
         size = len(batch["task"])
         self.log_dict({f"train/{k}": v for k, v in parts.items()}, batch_size=size)
-        self.log("train/beta", self.beta(self.current_epoch), batch_size=size)
+        self.log("train/beta", self.loss.beta(self.current_epoch), batch_size=size)
         return parts["loss"]
 
     def validation_step(self, batch: dict[str, torch.Tensor], batch_idx: int) -> None:

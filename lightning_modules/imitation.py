@@ -4,32 +4,30 @@ from __future__ import annotations
 
 import torch
 
-from mulvprl.datamodules import STEER
 from mulvprl.lightning_modules.base import OptimizerFactory, PolicyStage
-from mulvprl.losses import deepexplorer_loss
+from mulvprl.losses import DeepExplorerLoss
 from mulvprl.models import DeepExplorerNet
+from mulvprl.tasks import STEER
 
 
 class ImitationStage(PolicyStage):
-    """One stage, end to end: MSE(steering) on the steering samples + λ·MSE between the predicted
-    z'_{t+1} and the encoder's embedding of the batch's future frame, over every sequence (the
-    next-frame prediction needs no label). DeepExplorer+SIL and DeepExplorer_MulVPRL.
+    """One stage, end to end, with `loss`: MSE(steering) on the steering samples + λ·MSE between
+    the predicted z'_{t+1} and the encoder's embedding of the batch's future frame, over every
+    sequence (the next-frame prediction needs no label). DeepExplorer+SIL and DeepExplorer_MulVPRL.
     """
 
     def __init__(
         self,
         network: DeepExplorerNet,
         optimizer: OptimizerFactory,
-        feature_weight: float = 1.0,
-        detach_target: bool = True,
+        loss: DeepExplorerLoss,
         lr_decay: float = 0.0,
         l2: float = 0.0,
     ) -> None:
         super().__init__(network.tasks, optimizer=optimizer, lr_decay=lr_decay, l2=l2)
-        self.save_hyperparameters(ignore=["network", "optimizer"])
+        self.save_hyperparameters(ignore=["network", "optimizer", "loss"])
         self.network = network
-        self.feature_weight = feature_weight
-        self.detach_target = detach_target
+        self.loss = loss
 
     def forward(self, frames: torch.Tensor) -> dict[str, torch.Tensor]:
         """Steering value for each sequence of observed frames."""
@@ -39,13 +37,8 @@ class ImitationStage(PolicyStage):
         """The imitation loss and its parts ({"loss", "mse", "feature"}) for one batch."""
         out = self.network(batch["frames"], batch["future"])
         steer = batch["task"] == STEER
-        return deepexplorer_loss(
-            out["steer"][steer],
-            batch["label"][steer],
-            out["predicted"],
-            out["future"],
-            self.feature_weight,
-            self.detach_target,
+        return self.loss(
+            out["steer"][steer], batch["label"][steer], out["predicted"], out["future"]
         )
 
     def training_step(self, batch: dict[str, torch.Tensor], batch_idx: int) -> torch.Tensor:

@@ -13,7 +13,7 @@ from torch import nn
 from mulvprl.errors import CheckpointError, MulvprlError
 from mulvprl.lightning_modules.base import OptimizerFactory, PolicyStage
 from mulvprl.lightning_modules.feature_cache import FeatureCache
-from mulvprl.losses import BetaSchedule, hard_mining_k, mulsl_loss
+from mulvprl.losses import MulSLLoss
 from mulvprl.models import TaskHeads
 from mulvprl.precision import at_least_float32
 
@@ -21,13 +21,14 @@ HEAD_INPUTS = ("output", "state")
 
 
 class SupervisedStage(PolicyStage):
-    """Task heads on a backbone, trained with MSE + β·BCE over each task's samples.
+    """Task heads on a backbone, trained with `loss` (MSE + β·BCE over each task's samples, with
+    its β schedule and hard mining; default: both tasks weighted 1, no hard mining).
 
     The heads read the backbone's output (`head_input="output"`: MulVPRL's L2-normalised
     projections, or the features of a plain sequence encoder) or its `state(frames)` (a linear
     probe on a contrastive baseline's features). `heads` may be a partial that takes `in_dim`,
     sized from `backbone.out_dim` (DroNet's flattened features depend on the input size).
-    `beta=None` weights both tasks 1. With `freeze_backbone` (stage II) the backbone is loaded
+    With `freeze_backbone` (stage II) the backbone is loaded
     from the stage-I checkpoint, takes no gradient and stays in eval mode, so BN statistics and
     dropout are fixed; otherwise (one-stage systems) it trains end to end.
 
@@ -42,10 +43,9 @@ class SupervisedStage(PolicyStage):
         backbone: nn.Module,
         heads: TaskHeads | Callable[..., TaskHeads],
         optimizer: OptimizerFactory,
-        beta: BetaSchedule | None = None,
+        loss: MulSLLoss | None = None,
         freeze_backbone: bool = True,
         backbone_checkpoint: str | None = None,
-        hard_mining: bool = False,
         lr_decay: float = 0.0,
         l2: float = 0.0,
         head_input: str = "output",
@@ -56,12 +56,11 @@ class SupervisedStage(PolicyStage):
         if not isinstance(heads, nn.Module):
             heads = heads(in_dim=backbone.out_dim)
         super().__init__(tuple(heads.tasks), optimizer=optimizer, lr_decay=lr_decay, l2=l2)
-        self.save_hyperparameters(ignore=["backbone", "heads", "optimizer", "beta"])
+        self.save_hyperparameters(ignore=["backbone", "heads", "optimizer", "loss"])
         self.backbone = backbone
         self.heads = heads
-        self.beta = beta
+        self.loss = MulSLLoss() if loss is None else loss
         self.freeze_backbone = freeze_backbone
-        self.hard_mining = hard_mining
         self.head_input = head_input
         self.cache_features = cache_features and freeze_backbone
         self.feature_caches = {"train": FeatureCache(), "val": FeatureCache()}
@@ -140,31 +139,15 @@ class SupervisedStage(PolicyStage):
                 return self.heads({k: at_least_float32(v) for k, v in features.items()})
             return self.heads(at_least_float32(features))
 
-    def collision_weight(self) -> float:
-        """β of the current epoch where both tasks are trained, else 1."""
-        if self.beta is None or len(self.heads.tasks) < 2:
-            return 1.0
-        return self.beta(self.current_epoch)
-
-    def training_loss(
-        self, batch: dict[str, torch.Tensor], beta: float | None = None
-    ) -> dict[str, torch.Tensor]:
-        """The MulSL loss and its parts for one batch; β from the schedule unless given."""
-        beta = self.collision_weight() if beta is None else beta
+    def training_loss(self, batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+        """The MulSL loss and its parts for one batch, at the current epoch."""
         outputs = self.run_heads(self.batch_features(batch, "train"))
-        k_steer = k_coll = None
-        if self.hard_mining:
-            size = len(batch["task"])
-            k_steer = hard_mining_k(self.current_epoch, size, floor=10)
-            k_coll = hard_mining_k(self.current_epoch, size, floor=5)
-        return mulsl_loss(
+        return self.loss(
             outputs.get("steer"),
             outputs.get("coll"),
             batch["label"],
             batch["task"],
-            beta,
-            k_steer=k_steer,
-            k_coll=k_coll,
+            self.current_epoch,
         )
 
     def on_fit_start(self) -> None:
@@ -197,8 +180,8 @@ class SupervisedStage(PolicyStage):
         self.metrics.update(self.run_heads(self.batch_features(batch, "val")), batch)
 
     def training_step(self, batch: dict[str, torch.Tensor], batch_idx: int) -> torch.Tensor:
-        beta = self.collision_weight()
-        parts = self.training_loss(batch, beta)
+        parts = self.training_loss(batch)
         self.log_dict({f"train/{k}": v for k, v in parts.items()}, batch_size=len(batch["task"]))
-        self.log("train/beta", beta)
+        both_tasks = len(self.heads.tasks) == 2
+        self.log("train/beta", self.loss.collision_weight(self.current_epoch, both_tasks))
         return parts["loss"]

@@ -1,22 +1,27 @@
 """Stage I of the steering-only contrastive baselines: two augmented views of each steering
-sequence, contrasted by the method's loss (ACO+CL, DroNet+SupCR, ViViT+CL)."""
+sequence, contrasted by the method's loss (ACO+CL: `ACOLoss`, DroNet+SupCR: `SupCRViewLoss`,
+ViViT+CL: `PositivenessLoss`)."""
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 import torch
 import torchmetrics as tm
 
-from mulvprl.datamodules import STEER
 from mulvprl.lightning_modules.base import OptimizerFactory, StageModule
-from mulvprl.losses import aco_loss, positiveness_weighted_loss, supcr_loss
 from mulvprl.models import ContrastiveEncoder, ViewAugment
+from mulvprl.tasks import STEER
 
 Views = dict[str, torch.Tensor]
+# (anchor views, contrast views, the sequences' labels) -> {"loss", ...}: mulvprl.losses.ACOLoss,
+# SupCRViewLoss, PositivenessLoss.
+ViewLoss = Callable[[Views, Views, dict[str, torch.Tensor]], Views]
 
 
 class TwoViewStage(StageModule):
     """Encodes two random views of the steering sequences of a batch in one pass and contrasts
-    them with `view_loss`, symmetrised (each view is the anchor once; the parts are averaged).
+    them with `loss`, symmetrised (each view is the anchor once; the parts are averaged).
 
     Collision samples are left out: these baselines predict steering only. Validation draws its
     views from a generator seeded by the batch index, so val/loss compares across epochs.
@@ -27,20 +32,16 @@ class TwoViewStage(StageModule):
         backbone: ContrastiveEncoder,
         augment: ViewAugment,
         optimizer: OptimizerFactory,
-        temperature: float,
+        loss: ViewLoss,
         lr_decay: float = 0.0,
         l2: float = 0.0,
     ) -> None:
         super().__init__(optimizer=optimizer, lr_decay=lr_decay, l2=l2)
-        self.save_hyperparameters(ignore=["backbone", "augment", "optimizer"])
+        self.save_hyperparameters(ignore=["backbone", "augment", "optimizer", "loss"])
         self.backbone = backbone
         self.augment = augment
-        self.temperature = temperature
+        self.loss = loss
         self.val_loss = tm.MeanMetric()
-
-    def view_loss(self, a: Views, b: Views, batch: dict[str, torch.Tensor]) -> Views:
-        """The method's loss parts ({"loss", ...}) with view `a` as anchor, `b` as contrast."""
-        raise NotImplementedError
 
     def training_loss(
         self, batch: dict[str, torch.Tensor], generator: torch.Generator | None = None
@@ -55,7 +56,7 @@ class TwoViewStage(StageModule):
         a = {k: v[:n] for k, v in views.items()}
         b = {k: v[n:] for k, v in views.items()}
         own = {k: v[steer] for k, v in batch.items() if k in ("label", "label_seq")}
-        ab, ba = self.view_loss(a, b, own), self.view_loss(b, a, own)
+        ab, ba = self.loss(a, b, own), self.loss(b, a, own)
         return {k: (ab[k] + ba[k]) / 2 for k in ab}
 
     def training_step(self, batch: dict[str, torch.Tensor], batch_idx: int) -> torch.Tensor | None:
@@ -78,53 +79,3 @@ class TwoViewStage(StageModule):
         value = self.val_loss.compute() if self.val_loss.update_called else float("inf")
         self.log("val/loss", value, sync_dist=True)
         self.val_loss.reset()
-
-
-class ACOStage(TwoViewStage):
-    """ACO+CL: instance contrast on the "instance" head plus the action-conditioned contrast
-    (positives: |Δsteer| < ε) on the "action" head (`mulvprl.losses.aco_loss`)."""
-
-    def __init__(
-        self,
-        backbone: ContrastiveEncoder,
-        augment: ViewAugment,
-        optimizer: OptimizerFactory,
-        temperature: float,
-        epsilon: float = 0.05,
-        action_weight: float = 1.0,
-        lr_decay: float = 0.0,
-        l2: float = 0.0,
-    ) -> None:
-        super().__init__(backbone, augment, optimizer, temperature, lr_decay, l2)
-        self.epsilon = epsilon
-        self.action_weight = action_weight
-
-    def view_loss(self, a: Views, b: Views, batch: dict[str, torch.Tensor]) -> Views:
-        return aco_loss(
-            a["instance"],
-            b["instance"],
-            a["action"],
-            b["action"],
-            batch["label"],
-            self.temperature,
-            self.epsilon,
-            self.action_weight,
-        )
-
-
-class SupCRViewStage(TwoViewStage):
-    """DroNet+SupCR: Rank-N-Contrast of the "steer" projections of two views of present frames."""
-
-    def view_loss(self, a: Views, b: Views, batch: dict[str, torch.Tensor]) -> Views:
-        return {"loss": supcr_loss(a["steer"], b["steer"], batch["label"], self.temperature)}
-
-
-class PositivenessStage(TwoViewStage):
-    """ViViT+CL: contrast of the "steer" projections weighted by the positiveness (cosine) of the
-    sequences' label vectors, the steering labels of their observed frames (`label_seq`)."""
-
-    def view_loss(self, a: Views, b: Views, batch: dict[str, torch.Tensor]) -> Views:
-        loss = positiveness_weighted_loss(
-            a["steer"], b["steer"], batch["label_seq"], self.temperature
-        )
-        return {"loss": loss}

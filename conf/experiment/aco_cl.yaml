@@ -34,6 +34,4 @@ backbone:
 stages:
   contrastive:
     module:
-      _target_: mulvprl.lightning_modules.ACOStage
-      epsilon: ${hp.epsilon}
-      action_weight: 1.0
+      loss: {_target_: mulvprl.losses.ACOLoss, epsilon: "${hp.epsilon}", action_weight: 1.0}

@@ -1,6 +1,6 @@
 # @package _global_
 # DroNet+SL (Loquercio et al. 2018): ResNet8 with DroNet's tail (ReLU, Dropout) and two Linear(·, 1)
-# heads on the present frame; one stage MSE + β·BCE with DroNet's hard mining.
+# heads on the present frame; one stage MSE + β·BCE with DroNet's hard mining (hparams/dronet).
 defaults:
   - /hparams/dronet@hparams
   - /encoder/dronet@backbone.encoder
@@ -23,4 +23,3 @@ stages:
     module:
       # A partial: sized from the backbone's flattened features (6272 at 200×200).
       heads: {_target_: mulvprl.models.TaskHeads, _partial_: true, tasks: [steer, coll]}
-      hard_mining: true

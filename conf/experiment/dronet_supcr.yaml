@@ -28,4 +28,4 @@ backbone:
 stages:
   contrastive:
     module:
-      _target_: mulvprl.lightning_modules.SupCRViewStage
+      loss: {_target_: mulvprl.losses.SupCRViewLoss}

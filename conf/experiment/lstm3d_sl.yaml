@@ -23,4 +23,3 @@ stages:
   train:
     module:
       heads: {_target_: mulvprl.models.TaskHeads, in_dim: 128, tasks: [steer]}
-      beta: null

@@ -22,4 +22,3 @@ stages:
   train:
     module:
       heads: {_target_: mulvprl.models.TaskHeads, in_dim: 10, tasks: [steer]}
-      beta: null

@@ -35,4 +35,4 @@ backbone:
 stages:
   contrastive:
     module:
-      _target_: mulvprl.lightning_modules.PositivenessStage
+      loss: {_target_: mulvprl.losses.PositivenessLoss}

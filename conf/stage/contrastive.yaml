@@ -2,9 +2,11 @@
 module:
   _target_: mulvprl.lightning_modules.ContrastiveStage
   backbone: ${backbone}
-  temperature: ${hp.temperature}
-  beta: {_target_: mulvprl.losses.BetaSchedule, decay: "${hp.beta_decay}", epoch0: "${hp.beta_epoch0}"}
-  normalise_by_batch: true
+  loss:
+    _target_: mulvprl.losses.ProspectiveContrastiveLoss
+    temperature: ${hp.temperature}
+    beta: ${hp.beta}
+    normalise_by_batch: true
   l2: 1.0e-4
   optimizer: {_target_: torch.optim.Adam, _partial_: true, lr: "${hp.contrastive.lr}"}
   lr_decay: ${hp.contrastive.lr_decay}

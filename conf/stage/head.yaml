@@ -7,7 +7,7 @@ module:
   heads: {_target_: mulvprl.models.TaskHeads, in_dim: 128, tasks: [steer, coll]}
   freeze_backbone: true
   cache_features: true  # frozen features computed once per sample (first epoch), then reused
-  beta: {_target_: mulvprl.losses.BetaSchedule, decay: "${hp.beta_decay}", epoch0: "${hp.beta_epoch0}"}
+  loss: {_target_: mulvprl.losses.MulSLLoss, beta: "${hp.beta}"}
   l2: 0.0
   optimizer: {_target_: torch.optim.Adam, _partial_: true, lr: "${hp.head.lr}"}
   lr_decay: ${hp.head.lr_decay}

@@ -2,8 +2,10 @@
 module:
   _target_: mulvprl.lightning_modules.ImitationStage
   network: ${backbone}
-  feature_weight: ${hp.feature_weight}
-  detach_target: true
+  loss:
+    _target_: mulvprl.losses.DeepExplorerLoss
+    feature_weight: ${hp.feature_weight}
+    detach_target: true
   l2: ${hp.l2}
   optimizer: {_target_: torch.optim.Adam, _partial_: true, lr: "${hp.train.lr}"}
   lr_decay: ${hp.train.lr_decay}

@@ -8,6 +8,7 @@ module:
   head_input: state
   freeze_backbone: true
   cache_features: true  # frozen features computed once per sample (first epoch), then reused
+  loss: {_target_: mulvprl.losses.MulSLLoss}  # steering only: no β
   l2: 0.0
   optimizer: {_target_: torch.optim.Adam, _partial_: true, lr: "${hp.head.lr}"}
   lr_decay: ${hp.head.lr_decay}

@@ -16,7 +16,7 @@ from torch.utils.data import DataLoader
 
 from mulvprl.datamodules import SeededBatchSampler
 from mulvprl.lightning_modules import ContrastiveStage
-from mulvprl.losses import BetaSchedule
+from mulvprl.losses import BetaSchedule, ProspectiveContrastiveLoss
 from mulvprl.models import GRUTemporal, ProspectiveBackbone
 
 GLOBAL_BATCH, H, W = 8, 6, 8
@@ -78,8 +78,7 @@ def main(devices: int, out: str) -> None:
     module = ContrastiveStage(
         backbone,
         optimizer=partial(torch.optim.SGD, lr=0.0),
-        temperature=0.5,
-        beta=BetaSchedule(decay=1.0, epoch0=-1.0),
+        loss=ProspectiveContrastiveLoss(temperature=0.5, beta=BetaSchedule(decay=1.0, epoch0=-1.0)),
     )
     trainer = pl.Trainer(
         accelerator="cpu",

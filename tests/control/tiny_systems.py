@@ -8,7 +8,7 @@ import torch
 from torch import nn
 
 from mulvprl.lightning_modules import SupervisedStage
-from mulvprl.losses import BetaSchedule
+from mulvprl.losses import BetaSchedule, MulSLLoss
 from mulvprl.models import (
     Conv3DStack,
     DeepExplorerHead,
@@ -39,7 +39,7 @@ def mulvprl_stage(tasks: tuple[str, ...] = ("steer", "coll")) -> SupervisedStage
         backbone,
         TaskHeads(16, tasks),
         optimizer=partial(torch.optim.Adam, lr=1e-3),
-        beta=BetaSchedule(decay=1.0, epoch0=0),
+        loss=MulSLLoss(beta=BetaSchedule(decay=1.0, epoch0=0)),
     )
     # non-trivial BN statistics, so that eval mode matters
     for m in stage.modules():
@@ -64,7 +64,7 @@ def dronet_stage() -> SupervisedStage:
         net.sequence_encoder,
         net.heads,
         optimizer=partial(torch.optim.Adam, lr=1e-3),
-        beta=BetaSchedule(decay=1.0, epoch0=0),
+        loss=MulSLLoss(beta=BetaSchedule(decay=1.0, epoch0=0)),
         freeze_backbone=False,
     ).eval()
 

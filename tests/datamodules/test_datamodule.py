@@ -8,8 +8,9 @@ import torch
 from layout_fixtures import COLL_A, STEER_A, STEER_B, write_dataset
 
 import mulvprl.sim
-from mulvprl.datamodules import COLL, STEER, NavigationDataModule
+from mulvprl.datamodules import NavigationDataModule
 from mulvprl.errors import DatasetError, MulvprlError
+from mulvprl.tasks import COLL, STEER
 
 
 def _dm(root: Path, tmp_path: Path, **overrides) -> NavigationDataModule:

@@ -5,8 +5,9 @@ import numpy as np
 import pytest
 from layout_fixtures import COLL_A, NS_BASE, STEER_A, write_experiment
 
-from mulvprl.datamodules import COLL, STEER, read_split
+from mulvprl.datamodules import read_split
 from mulvprl.errors import DatasetError
+from mulvprl.tasks import COLL, STEER
 
 
 def test_parses_experiments_in_name_order_with_tasks_and_labels(dataset_root: Path) -> None:

@@ -1,8 +1,9 @@
 import numpy as np
 import pytest
 
-from mulvprl.datamodules import COLL, STEER, SeededBatchSampler
+from mulvprl.datamodules import SeededBatchSampler
 from mulvprl.errors import MulvprlError
+from mulvprl.tasks import COLL, STEER
 
 # 70 steering and 30 collision samples, interleaved.
 TASKS = np.where(np.arange(100) % 10 < 7, STEER, COLL)

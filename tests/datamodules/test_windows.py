@@ -6,14 +6,13 @@ import torch
 from layout_fixtures import STEER_A, frame_id
 
 from mulvprl.datamodules import (
-    COLL,
-    STEER,
     Preprocess,
     SequenceDataset,
     open_frame_cache,
     read_split,
 )
 from mulvprl.errors import DatasetError
+from mulvprl.tasks import COLL, STEER
 
 # Training trajectories: collision001 (10 frames, ids 0-9), steer001 (12, ids 10-21),
 # steer002 (8, ids 22-29).

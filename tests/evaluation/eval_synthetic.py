@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from mulvprl.datamodules import COLL, STEER
 from mulvprl.evaluation import SplitPredictions
+from mulvprl.tasks import COLL, STEER
 
 
 def synthetic_predictions(n: int = 80, seed: int = 0) -> SplitPredictions:

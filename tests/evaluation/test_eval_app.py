@@ -16,8 +16,9 @@ from hydra.utils import instantiate
 
 from mulvprl.apps import eval as eval_app
 from mulvprl.apps.checkpoints import load_trained
-from mulvprl.datamodules import STEER, read_split
+from mulvprl.datamodules import read_split
 from mulvprl.errors import CheckpointError, MulvprlError
+from mulvprl.tasks import STEER
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 

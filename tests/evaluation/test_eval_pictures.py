@@ -10,7 +10,6 @@ import pytest
 from eval_synthetic import synthetic_predictions
 from matplotlib.image import imread
 
-from mulvprl.datamodules import STEER
 from mulvprl.evaluation import (
     MissingExtraError,
     confusion_picture,
@@ -21,6 +20,7 @@ from mulvprl.evaluation import (
     steering_histogram,
 )
 from mulvprl.evaluation.predict import Evaluation
+from mulvprl.tasks import STEER
 
 
 def picture(path: Path) -> np.ndarray:

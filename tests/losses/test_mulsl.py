@@ -5,7 +5,8 @@ import math
 import pytest
 import torch
 
-from mulvprl.losses import BetaSchedule, MulSLLoss, hard_mining_k, mulsl_loss
+from mulvprl.errors import MulvprlError
+from mulvprl.losses import BetaSchedule, HardMining, MulSLLoss, hard_mining_k, mulsl_loss
 
 
 def batch(seed=0, n=10):
@@ -97,15 +98,31 @@ def test_absent_task_gives_zero_with_grad_and_missing_head_drops_its_key():
 
 def test_module_applies_beta_schedule_and_hard_mining_by_epoch():
     steer, coll, labels, task = batch(3, n=40)
-    loss = MulSLLoss(beta=BetaSchedule(decay=0.1, epoch0=10), hard_mining=True)
+    loss = MulSLLoss(beta=BetaSchedule(decay=0.1, epoch0=10), hard_mining=HardMining())
     out = loss(steer, coll, labels, task, epoch=60)
     beta = 1 - math.exp(-5)
     mse, bce = loop_terms(
         steer, coll, labels, task, hard_mining_k(60, 40, 10), hard_mining_k(60, 40, 5)
     )
     torch.testing.assert_close(out["loss"], mse + beta * bce)
+    assert loss.collision_weight(60, both_tasks=True) == pytest.approx(beta)
     early = loss(steer, coll, labels, task, epoch=0)
     torch.testing.assert_close(early["loss"], early["mse"])
-    plain = MulSLLoss(beta=0.25)(steer, coll, labels, task, epoch=60)
+    plain = MulSLLoss()(steer, coll, labels, task, epoch=60)
     mse, bce = loop_terms(steer, coll, labels, task)
-    torch.testing.assert_close(plain["loss"], mse + 0.25 * bce)
+    torch.testing.assert_close(plain["loss"], mse + bce)
+
+
+def test_module_trains_a_single_head_at_weight_one():
+    steer, coll, labels, task = batch(4, n=20)
+    loss = MulSLLoss(beta=BetaSchedule(decay=0.1, epoch0=10))
+    coll_only = loss(None, coll, labels, task, epoch=0)  # β(0) = 0 would erase the only term
+    torch.testing.assert_close(coll_only["loss"], loop_terms(steer, coll, labels, task)[1])
+    assert loss.collision_weight(0, both_tasks=False) == 1.0
+
+
+def test_hard_mining_k_floors_per_term():
+    assert HardMining().k(0, 32) == (32, 32)
+    assert HardMining(mse_floor=10, bce_floor=5).k(1000, 32) == (10, 5)
+    with pytest.raises(MulvprlError, match="bce_floor"):
+        HardMining(bce_floor=0)

@@ -5,10 +5,10 @@ import math
 import pytest
 import torch
 import torch.nn.functional as F
+from reference_losses import supcon_loss_reference, supcr_loss_reference
 
 from mulvprl.errors import MulvprlError
-from mulvprl.losses import SupConLoss, SupCRLoss, supcon_loss, supcr_loss
-from mulvprl.losses.reference import supcr_loss_reference
+from mulvprl.losses import BetaSchedule, ProspectiveContrastiveLoss, supcon_loss, supcr_loss
 
 TAU = 0.25
 
@@ -177,16 +177,52 @@ def test_bfloat16_inputs_give_float32_loss_close_to_float64():
     assert low.item() == pytest.approx(exact.item(), rel=2e-2)
 
 
-def test_wrappers_normalise_by_batch_or_mean():
-    p, f = embeddings(5, seed=10)
-    y = torch.tensor([0.0, 1.0, 1.0, 0.0, 1.0], dtype=torch.float64)
-    torch.testing.assert_close(SupCRLoss(TAU)(p, f, y, batch_size=8), supcr_loss(p, f, y, TAU, 8))
+def mixed_batch(seed: int = 10, n: int = 12):
+    g = torch.Generator().manual_seed(seed)
+    projections = {
+        "steer": F.normalize(torch.randn(n, 8, generator=g, dtype=torch.float64), dim=1),
+        "coll": F.normalize(torch.randn(n, 8, generator=g, dtype=torch.float64), dim=1),
+    }
+    future = F.normalize(torch.randn(n, 8, generator=g, dtype=torch.float64), dim=1)
+    task = torch.tensor([0, 1] * (n // 2))
+    labels = torch.where(task == 0, torch.rand(n, generator=g, dtype=torch.float64) * 2 - 1, 1.0)
+    labels[1::4] = 0.0
+    return projections, future, labels, task
+
+
+def test_prospective_loss_is_supcr_plus_beta_supcon_over_each_tasks_samples():
+    projections, future, labels, task = mixed_batch()
+    loss = ProspectiveContrastiveLoss(TAU, BetaSchedule(decay=1.0, epoch0=1))
+    out = loss(projections, future, labels, task, epoch=2)
+    s, c = task == 0, task == 1
+    supcr = supcr_loop(projections["steer"][s], future[s], labels[s], TAU, batch_size=12)
+    supcon = supcon_loop(projections["coll"][c], future[c], labels[c], TAU, batch_size=12)
+    torch.testing.assert_close(out["supcr"], supcr)
+    torch.testing.assert_close(out["supcon"], supcon)
+    torch.testing.assert_close(out["loss"], supcr + (1 - math.exp(-1)) * supcon)
     torch.testing.assert_close(
-        SupCRLoss(TAU, normalise_by_batch=False)(p, f, y, batch_size=8), supcr_loss(p, f, y, TAU)
+        loss(projections, future, labels, task, epoch=2, beta=1.0)["loss"], supcr + supcon
     )
-    torch.testing.assert_close(SupConLoss(TAU)(p, f, y, batch_size=8), supcon_loss(p, f, y, TAU, 8))
+    # Without normalise_by_batch each term is a plain mean over its own anchors.
+    plain = ProspectiveContrastiveLoss(TAU, BetaSchedule(1.0, 1), normalise_by_batch=False)
+    out = plain(projections, future, labels, task, epoch=2)
+    torch.testing.assert_close(out["supcr"], supcr * 2)
+
+
+def test_prospective_loss_with_one_projector_trains_it_at_weight_one():
+    projections, future, labels, task = mixed_batch()
+    loss = ProspectiveContrastiveLoss(TAU, BetaSchedule(decay=1.0, epoch0=5))
+    out = loss({"coll": projections["coll"]}, future, labels, task, epoch=0)  # β(0) = 0
+    assert set(out) == {"loss", "supcon"}
+    torch.testing.assert_close(out["loss"], out["supcon"])
+    assert out["loss"] > 0
+
+
+def test_supcon_matches_loop_reference():
+    p, f = embeddings(20, seed=11)
+    y = torch.tensor([0, 1] * 10, dtype=torch.float64)
     torch.testing.assert_close(
-        SupConLoss(TAU, normalise_by_batch=False)(p, f, y, batch_size=8), supcon_loss(p, f, y, TAU)
+        supcon_loss(p, f, y, TAU, batch_size=30), supcon_loss_reference(p, f, y, TAU, 30)
     )
 
 

@@ -10,7 +10,7 @@ import torch
 from shared import TINY_SIZE
 from torch import nn
 
-from mulvprl.datamodules import STEER, Preprocess, SequenceDataset, open_frame_cache, read_split
+from mulvprl.datamodules import Preprocess, SequenceDataset, open_frame_cache, read_split
 from mulvprl.lightning_modules import SupervisedStage, TwoViewStage
 from mulvprl.models import (
     ContrastiveEncoder,
@@ -24,6 +24,7 @@ from mulvprl.models import (
     TaskHeads,
     ViewAugment,
 )
+from mulvprl.tasks import STEER
 
 
 def test_views_share_one_transform_across_the_frames_of_a_sequence() -> None:
@@ -109,14 +110,13 @@ def test_probe_heads_are_sized_from_the_backbone_and_read_its_state() -> None:
 
 
 def test_two_view_stage_symmetrises_its_loss() -> None:
-    class Asymmetric(TwoViewStage):
-        def view_loss(self, a, b, batch):
-            return {"loss": (a["z"] * 2 - b["z"]).sum()}
+    def asymmetric(a, b, labels):
+        return {"loss": (a["z"] * 2 - b["z"]).sum()}
 
     encoder = ContrastiveEncoder(
         FrameSequenceEncoder(PilotNet((48, 64)), LastFrame(None)), {"z": nn.Identity()}
     )
-    stage = Asymmetric(encoder, ViewAugment(), torch.optim.Adam, temperature=0.1)
+    stage = TwoViewStage(encoder, ViewAugment(), torch.optim.Adam, loss=asymmetric)
     batch = {
         "frames": torch.rand(4, 1, 1, 48, 64),
         "task": torch.tensor([0, 1, 0, 0]),

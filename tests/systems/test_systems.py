@@ -31,7 +31,7 @@ def test_composition_and_params_at_hdin_resolution(name: str) -> None:
     assert cfg.system == name
     assert tuple(cfg.stages) == system.stages
     assert cfg.data.history + 1 == system.frames
-    assert next(iter(module.metrics.names.values())).startswith(system.tasks[0])
+    assert module.metrics.tasks == system.tasks
     frames = torch.rand(2, system.frames, 1, 244, 324)
     out = module.eval()(frames)
     assert set(out) == set(system.tasks)
@@ -55,7 +55,7 @@ def test_dataset_hyperparameters_are_selected_and_overridable(data: str) -> None
     assert tweaked.stages.train.module.optimizer.lr == 0.5
     if data != "sim":
         # DroNet's own schedule, not MulVPRL's Table 1.
-        assert cfg.stages.train.module.beta.decay == pytest.approx(0.1)
+        assert cfg.stages.train.module.loss.beta.decay == pytest.approx(0.1)
         assert cfg.stages.train.trainer.max_epochs == 100
 
 

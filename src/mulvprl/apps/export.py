@@ -35,7 +35,7 @@ from mulvprl.export import (
     streaming_graphs,
     torch_outputs,
 )
-from mulvprl.lightning_modules.metrics import NavigationMetrics
+from mulvprl.metrics import NavigationMetrics
 
 SUFFIX = {"onnx": ".onnx", "torchscript": ".pt"}
 
@@ -73,19 +73,15 @@ def windows(config: DictConfig, split: str, n: int) -> list[np.ndarray]:
 
 def exported_metrics(runner: Runner, config: DictConfig, tasks: tuple[str, ...]) -> dict:
     """The paper's test metrics of an exported policy graph, one window at a time."""
-    metrics = NavigationMetrics(tasks)
+    # The trivial references (constant prediction, majority class) need the training split.
+    metrics = NavigationMetrics(tasks, references=False)
     for batch in split_batches(config, "testing"):
         outs = np.stack([np.concatenate(runner(w[None].numpy())) for w in batch["frames"]])
         outputs = {"steer": torch.from_numpy(outs[:, 0])}
         if "coll" in tasks:
             outputs["coll"] = torch.logit(torch.from_numpy(outs[:, 1]).double(), eps=1e-7).float()
         metrics.update(outputs, batch)
-    # the trivial references (constant prediction, majority class) need the training split
-    return {
-        k: float(v)
-        for k, v in metrics.compute().items()
-        if not k.endswith(("_constant", "_majority"))
-    }
+    return {k: float(v) for k, v in metrics.compute().items()}
 
 
 def export_checkpoint(cfg: DictConfig) -> dict[str, Any]:

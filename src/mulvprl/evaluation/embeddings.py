@@ -12,10 +12,10 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from mulvprl.datamodules import COLL, STEER
 from mulvprl.errors import MulvprlError
 from mulvprl.evaluation.pictures import DPI, message_picture, save_figure, scatter_map
 from mulvprl.evaluation.predict import SplitPredictions
+from mulvprl.tasks import COLL, STEER
 
 METHODS = {"umap": ("umap", "umap-learn", "UMAP"), "tsne": ("sklearn", "scikit-learn", "t-SNE")}
 # (projection, task whose samples are shown, panel title): paper Fig. 12's two representations.

@@ -12,8 +12,8 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
-from mulvprl.datamodules import COLL, STEER
 from mulvprl.evaluation.predict import SplitPredictions
+from mulvprl.tasks import COLL, STEER
 
 TRUTH, PREDICTED = "#222222", "#d62728"
 DPI = 110

@@ -14,11 +14,12 @@ import torch
 import torchmetrics as tm
 from lightning.pytorch import LightningModule
 
-from mulvprl.datamodules import COLL, STEER, NavigationDataModule, read_split
+from mulvprl.datamodules import NavigationDataModule, read_split
 from mulvprl.errors import MulvprlError
-from mulvprl.lightning_modules.metrics import NavigationMetrics
+from mulvprl.metrics import NavigationMetrics
+from mulvprl.tasks import COLL, STEER, TESTING, VALIDATION
 
-EVAL_SPLITS = ("testing", "validation")
+EVAL_SPLITS = (TESTING, VALIDATION)
 DEFAULT_EPSILONS = (0.05, 0.1, 0.2)
 _AUTOCAST = {"bf16-mixed": torch.bfloat16, "16-mixed": torch.float16}
 _FULL = ("32-true", "32", "64-true", "64")
@@ -72,7 +73,7 @@ def precision_context(precision: str | int, device: torch.device) -> AbstractCon
 def evaluate(
     module: LightningModule,
     datamodule: NavigationDataModule,
-    split: str = "testing",
+    split: str = TESTING,
     device: str | torch.device = "cpu",
     precision: str | int = "32-true",
     epsilons: tuple[float, ...] = DEFAULT_EPSILONS,
@@ -86,8 +87,8 @@ def evaluate(
         raise MulvprlError(f"split={split!r}: expected one of {list(EVAL_SPLITS)}")
     device = torch.device(device)
     datamodule.prepare_data()
-    datamodule.setup("test" if split == "testing" else "validate")
-    loader = datamodule.test_dataloader() if split == "testing" else datamodule.val_dataloader()
+    datamodule.setup("test" if split == TESTING else "validate")
+    loader = datamodule.test_dataloader() if split == TESTING else datamodule.val_dataloader()
     references = datamodule.train_label_stats()
 
     module = module.to(device).eval()

@@ -8,12 +8,11 @@ from typing import Any
 
 import numpy as np
 
-from mulvprl.datamodules import COLL, STEER
 from mulvprl.evaluation.predict import Evaluation, SplitPredictions
+from mulvprl.tasks import COLL, STEER, TASK_NAMES, TESTING, VALIDATION
 
 # The training app logs the test split as test/*, the validation split as val/*.
-SPLIT_PREFIX = {"testing": "test", "validation": "val"}
-TASK_NAMES = {STEER: "steer", COLL: "coll"}
+SPLIT_PREFIX = {TESTING: "test", VALIDATION: "val"}
 
 
 def metrics_record(evaluation: Evaluation, epsilons: tuple[float, ...]) -> dict[str, Any]:
@@ -49,7 +48,7 @@ def write_predictions_csv(predictions: SplitPredictions, path: Path) -> Path:
     """One row per sample: trajectory, frame, task, label, prediction (steering value or
     collision probability; empty without that head), mirrored."""
     names = np.asarray(predictions.trajectories, dtype=object)[predictions.experiment]
-    tasks = np.where(predictions.task == STEER, "steer", "coll")
+    tasks = np.where(predictions.task == STEER, TASK_NAMES[STEER], TASK_NAMES[COLL])
     # str of a float32 scalar is its shortest exact form (0.123, not 0.12300000339746475).
     prediction = ["" if np.isnan(p) else str(p) for p in predictions.prediction.astype(np.float32)]
     labels = [str(v) for v in predictions.label.astype(np.float32)]

@@ -1,21 +1,33 @@
-"""Losses as plain functions of tensors, their nn.Module wrappers, and their epoch schedules."""
+"""Losses as plain functions of tensors, the loss modules the stages train with (one per
+stage), and their epoch schedules."""
 
-from mulvprl.losses.baselines import aco_loss, deepexplorer_loss, positiveness_weighted_loss
+from mulvprl.losses.baselines import (
+    ACOLoss,
+    DeepExplorerLoss,
+    PositivenessLoss,
+    SupCRViewLoss,
+    aco_loss,
+    deepexplorer_loss,
+    positiveness_weighted_loss,
+)
 from mulvprl.losses.contrastive import (
-    SupConLoss,
-    SupCRLoss,
+    ProspectiveContrastiveLoss,
     supcon_loss,
     supcr_loss,
     weighted_contrast_loss,
 )
-from mulvprl.losses.schedules import BetaSchedule, beta_schedule, hard_mining_k
+from mulvprl.losses.schedules import BetaSchedule, HardMining, beta_schedule, hard_mining_k
 from mulvprl.losses.supervised import MulSLLoss, mulsl_loss
 
 __all__ = [
+    "ACOLoss",
     "BetaSchedule",
+    "DeepExplorerLoss",
+    "HardMining",
     "MulSLLoss",
-    "SupCRLoss",
-    "SupConLoss",
+    "PositivenessLoss",
+    "ProspectiveContrastiveLoss",
+    "SupCRViewLoss",
     "aco_loss",
     "beta_schedule",
     "deepexplorer_loss",

@@ -1,4 +1,9 @@
-"""Losses of the baselines of SPEC §3: ACO+CL, ViViT+CL and DeepExplorer+SIL.
+"""Losses of the baselines of SPEC §3: ACO+CL, DroNet+SupCR, ViViT+CL and DeepExplorer+SIL, as
+functions of tensors and as the loss modules their stages train with.
+
+The two-view losses (`ACOLoss`, `SupCRViewLoss`, `PositivenessLoss`) take the projections of view
+`a` (anchor) and view `b` (contrast), {head: (N, D)}, and the N steering sequences' labels
+{"label": (N,), "label_seq": (N, L)}; `TwoViewStage` symmetrises them.
 
 Our readings of the papers where they leave room:
 - ACO (Zhang et al. 2022) trains MoCo with a queue; here both terms contrast in-batch: an
@@ -17,10 +22,12 @@ Our readings of the papers where they leave room:
 
 import torch
 import torch.nn.functional as F
-from torch import Tensor
+from torch import Tensor, nn
 
-from mulvprl.losses.contrastive import weighted_contrast_loss
+from mulvprl.losses.contrastive import supcr_loss, weighted_contrast_loss
 from mulvprl.precision import at_least_float32
+
+Views = dict[str, Tensor]
 
 
 def aco_loss(
@@ -96,3 +103,80 @@ def deepexplorer_loss(
     target = actual_feature.detach() if detach_target else actual_feature
     feature = F.mse_loss(at_least_float32(predicted_feature), at_least_float32(target))
     return {"loss": mse + feature_weight * feature, "mse": mse, "feature": feature}
+
+
+class ACOLoss(nn.Module):
+    """`aco_loss` of two views' "instance" and "action" projections."""
+
+    def __init__(
+        self, temperature: float, epsilon: float = 0.05, action_weight: float = 1.0
+    ) -> None:
+        super().__init__()
+        self.temperature = temperature
+        self.epsilon = epsilon
+        self.action_weight = action_weight
+
+    def forward(self, a: Views, b: Views, labels: dict[str, Tensor]) -> dict[str, Tensor]:
+        return aco_loss(
+            a["instance"],
+            b["instance"],
+            a["action"],
+            b["action"],
+            labels["label"],
+            self.temperature,
+            self.epsilon,
+            self.action_weight,
+        )
+
+
+class SupCRViewLoss(nn.Module):
+    """DroNet+SupCR: `supcr_loss` between two views' "steer" projections, a plain mean over the
+    N anchors."""
+
+    def __init__(self, temperature: float) -> None:
+        super().__init__()
+        self.temperature = temperature
+
+    def forward(self, a: Views, b: Views, labels: dict[str, Tensor]) -> dict[str, Tensor]:
+        return {"loss": supcr_loss(a["steer"], b["steer"], labels["label"], self.temperature)}
+
+
+class PositivenessLoss(nn.Module):
+    """ViViT+CL: `positiveness_weighted_loss` between two views' "steer" projections, weighted by
+    the sequences' label vectors (the steering labels of their observed frames)."""
+
+    def __init__(self, temperature: float) -> None:
+        super().__init__()
+        self.temperature = temperature
+
+    def forward(self, a: Views, b: Views, labels: dict[str, Tensor]) -> dict[str, Tensor]:
+        loss = positiveness_weighted_loss(
+            a["steer"], b["steer"], labels["label_seq"], self.temperature
+        )
+        return {"loss": loss}
+
+
+class DeepExplorerLoss(nn.Module):
+    """`deepexplorer_loss` with its weight λ and target detaching fixed by the config."""
+
+    def __init__(self, feature_weight: float = 1.0, detach_target: bool = True) -> None:
+        super().__init__()
+        self.feature_weight = feature_weight
+        self.detach_target = detach_target
+
+    def forward(
+        self,
+        steer_pred: Tensor,
+        steer_label: Tensor,
+        predicted_feature: Tensor,
+        actual_feature: Tensor,
+    ) -> dict[str, Tensor]:
+        """See `deepexplorer_loss` for the shapes; returns {"loss", "mse", "feature"}."""
+        return deepexplorer_loss(
+            steer_pred,
+            steer_label,
+            predicted_feature,
+            actual_feature,
+            self.feature_weight,
+            self.detach_target,
+        )

@@ -1,4 +1,5 @@
-"""Stage-I contrastive losses: SupCR (Rank-N-Contrast) for steering, SupCon for collision.
+"""Stage-I contrastive losses: SupCR (Rank-N-Contrast) for steering, SupCon for collision, and
+MulVPRL's stage-I loss that combines them.
 
 Both contrast the prospective projections `p_i` of N sequences of one task with the future
 embeddings `f_j` of the same N sequences, `s_ij = p_i·f_j / τ`, and are normalised as SPEC §2
@@ -9,7 +10,9 @@ import torch
 from torch import Tensor, nn
 
 from mulvprl.errors import MulvprlError
+from mulvprl.losses.schedules import BetaSchedule
 from mulvprl.precision import at_least_float32
+from mulvprl.tasks import STEER
 
 
 def _check_pair(
@@ -109,33 +112,59 @@ def supcon_loss(
     return weighted_contrast_loss(prospective, future, positive, temperature, batch_size)
 
 
-class SupCRLoss(nn.Module):
-    """SupCR with a fixed τ; `normalise_by_batch=False` gives a plain mean over anchors."""
+class ProspectiveContrastiveLoss(nn.Module):
+    """MulVPRL's stage-I loss (SPEC §2): SupCR of the steering projections + β·SupCon of the
+    collision projections, each against the future embeddings of its own task's sequences.
 
-    def __init__(self, temperature: float, normalise_by_batch: bool = True) -> None:
+    With one projector only (the ablations without ClsProj or RegProj) its term trains at weight
+    1. `normalise_by_batch` divides by the mixed batch's size B, as SPEC §2 prints the sums;
+    False gives each term a plain mean over its anchors.
+    """
+
+    def __init__(
+        self, temperature: float, beta: BetaSchedule, normalise_by_batch: bool = True
+    ) -> None:
         super().__init__()
         self.temperature = temperature
+        self.beta = beta
         self.normalise_by_batch = normalise_by_batch
 
-    def forward(
-        self, prospective: Tensor, future: Tensor, labels: Tensor, batch_size: int | None = None
-    ) -> Tensor:
-        """`batch_size` is the B of the mixed batch (ignored without `normalise_by_batch`)."""
-        b = batch_size if self.normalise_by_batch else None
-        return supcr_loss(prospective, future, labels, self.temperature, b)
-
-
-class SupConLoss(nn.Module):
-    """SupCon with a fixed τ; `normalise_by_batch=False` gives a plain mean over anchors."""
-
-    def __init__(self, temperature: float, normalise_by_batch: bool = True) -> None:
-        super().__init__()
-        self.temperature = temperature
-        self.normalise_by_batch = normalise_by_batch
+    def collision_weight(self, epoch: int | float, both_tasks: bool) -> float:
+        """β at `epoch` (0-based) where both projectors are trained, else 1."""
+        return self.beta(epoch) if both_tasks else 1.0
 
     def forward(
-        self, prospective: Tensor, future: Tensor, labels: Tensor, batch_size: int | None = None
-    ) -> Tensor:
-        """`batch_size` is the B of the mixed batch (ignored without `normalise_by_batch`)."""
-        b = batch_size if self.normalise_by_batch else None
-        return supcon_loss(prospective, future, labels, self.temperature, b)
+        self,
+        projections: dict[str, Tensor],
+        future: Tensor,
+        labels: Tensor,
+        task: Tensor,
+        epoch: int | float,
+        beta: float | None = None,
+    ) -> dict[str, Tensor]:
+        """{"loss", "supcr", "supcon"} (a term without its projector is left out) of the (B, D)
+        projections {"steer", "coll"} and future embeddings of a mixed batch; β from the
+        schedule at `epoch` unless given."""
+        batch_size = task.shape[0] if self.normalise_by_batch else None
+        steer = task == STEER
+        parts: dict[str, Tensor] = {}
+        if "steer" in projections:
+            parts["supcr"] = supcr_loss(
+                projections["steer"][steer],
+                future[steer],
+                labels[steer],
+                self.temperature,
+                batch_size,
+            )
+        if "coll" in projections:
+            parts["supcon"] = supcon_loss(
+                projections["coll"][~steer],
+                future[~steer],
+                labels[~steer],
+                self.temperature,
+                batch_size,
+            )
+        if beta is None:
+            beta = self.collision_weight(epoch, len(parts) == 2)
+        parts["loss"] = parts.get("supcr", 0.0) + beta * parts.get("supcon", 0.0)
+        return parts

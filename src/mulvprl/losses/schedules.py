@@ -34,3 +34,26 @@ def hard_mining_k(epoch: int | float, batch_size: int, floor: int) -> int:
     """
     shrink = max(0.0, 1.0 - math.exp(-(epoch - 30) / 30))
     return round(batch_size - (batch_size - floor) * shrink)
+
+
+@dataclass(frozen=True)
+class HardMining:
+    """DroNet's hard mining as a config object: each MulSL term keeps only its k largest
+    per-sample losses, k from `hard_mining_k` with a floor per term. The one place that decides
+    k; `mulvprl.losses.supervised` reduces with it."""
+
+    mse_floor: int = 10
+    bce_floor: int = 5
+
+    def __post_init__(self) -> None:
+        for name in ("mse_floor", "bce_floor"):
+            value = getattr(self, name)
+            if not (isinstance(value, int) and value > 0):
+                raise MulvprlError(f"hard mining {name}: expected a positive integer, got {value}")
+
+    def k(self, epoch: int | float, batch_size: int) -> tuple[int, int]:
+        """(k of the MSE term, k of the BCE term) at `epoch` (0-based) for a batch of this size."""
+        return (
+            hard_mining_k(epoch, batch_size, self.mse_floor),
+            hard_mining_k(epoch, batch_size, self.bce_floor),
+        )

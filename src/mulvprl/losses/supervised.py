@@ -6,12 +6,9 @@ Each term only sees the samples of its own task (the per-sample `task` flag, as 
 import torch.nn.functional as F
 from torch import Tensor, nn
 
-from mulvprl.losses.schedules import BetaSchedule, hard_mining_k
+from mulvprl.losses.schedules import BetaSchedule, HardMining
 from mulvprl.precision import at_least_float32
-
-# The `task` values of the batch contract (docs/ARCHITECTURE.md, mulvprl.datamodules.STEER/COLL).
-_STEER = 0
-_COLL = 1
+from mulvprl.tasks import COLL, STEER
 
 
 def _reduce(per_sample: Tensor, k: int | None) -> Tensor:
@@ -57,12 +54,12 @@ def mulsl_loss(
     out: dict[str, Tensor] = {}
     if steer_pred is not None:
         pred = _flat(steer_pred, labels, "steer_pred")
-        mask = task == _STEER
+        mask = task == STEER
         err = (pred[mask] - labels[mask].to(pred.dtype)).square()
         out["mse"] = _reduce(err, k_steer)
     if coll_logit is not None:
         logit = _flat(coll_logit, labels, "coll_logit")
-        mask = task == _COLL
+        mask = task == COLL
         bce = F.binary_cross_entropy_with_logits(
             logit[mask], labels[mask].to(logit.dtype), reduction="none"
         )
@@ -72,24 +69,25 @@ def mulsl_loss(
 
 
 class MulSLLoss(nn.Module):
-    """L_MulSL with its epoch schedules, so a config can describe it whole.
+    """L_MulSL with its epoch schedules: what every supervised stage trains with.
 
-    `beta` is a fixed weight or a `BetaSchedule`; `hard_mining` turns on DroNet's k schedule
-    (`hard_mining_k` with floors 10 and 5), computed from the size of the batch at hand.
+    `beta` is the collision weight's `BetaSchedule`, applied where both heads are trained (one
+    head trains at weight 1; `None` weights both tasks 1). `hard_mining` turns on DroNet's k
+    schedule (`HardMining`), computed from the size of the batch at hand.
     """
 
     def __init__(
-        self,
-        beta: BetaSchedule | float = 1.0,
-        hard_mining: bool = False,
-        mse_floor: int = 10,
-        bce_floor: int = 5,
+        self, beta: BetaSchedule | None = None, hard_mining: HardMining | None = None
     ) -> None:
         super().__init__()
         self.beta = beta
         self.hard_mining = hard_mining
-        self.mse_floor = mse_floor
-        self.bce_floor = bce_floor
+
+    def collision_weight(self, epoch: int | float, both_tasks: bool) -> float:
+        """β at `epoch` (0-based) where both tasks are trained, else 1."""
+        if self.beta is None or not both_tasks:
+            return 1.0
+        return self.beta(epoch)
 
     def forward(
         self,
@@ -100,10 +98,8 @@ class MulSLLoss(nn.Module):
         epoch: int | float,
     ) -> dict[str, Tensor]:
         """`mulsl_loss` at `epoch` (0-based); see there for the shapes and returned keys."""
-        beta = self.beta(epoch) if callable(self.beta) else float(self.beta)
+        beta = self.collision_weight(epoch, steer_pred is not None and coll_logit is not None)
         k_steer = k_coll = None
-        if self.hard_mining:
-            b = labels.shape[0]
-            k_steer = hard_mining_k(epoch, b, self.mse_floor)
-            k_coll = hard_mining_k(epoch, b, self.bce_floor)
+        if self.hard_mining is not None:
+            k_steer, k_coll = self.hard_mining.k(epoch, labels.shape[0])
         return mulsl_loss(steer_pred, coll_logit, labels, task, beta, k_steer, k_coll)

@@ -20,8 +20,8 @@ from mulvprl.sim.flights import COLLISION_THRESHOLD, Flight, fly_collision, fly_
 from mulvprl.sim.pictures import contact_sheet, draw_map
 from mulvprl.sim.world import World
 from mulvprl.sim.worlds import WORLD_KINDS, generate_world, named_world
+from mulvprl.tasks import COLL_FILE, SPLITS, STEER_FILE, TESTING, TRAINING, VALIDATION
 
-SPLITS = ("training", "validation", "testing")
 TEST_STEERING_WORLDS = ("corridor1", "corridor2")
 TEST_COLLISION_WORLDS = ("corridor1", "corridor2", "deadend", "office")
 FRAME_NS = int(1e9 / CAMERA_RATE_HZ)
@@ -48,19 +48,19 @@ _FAR = (1.2, 2.6)
 OPEN_START = (3.0, 6.0)
 SCALES: dict[str, dict[str, SplitPlan]] = {
     "tiny": {
-        "training": SplitPlan(30, 27, (10, 10), 9, (0.9, 1.4), 2),
-        "validation": SplitPlan(20, 18, (10, 10), 9, (0.9, 1.4), 1),
-        "testing": SplitPlan(20, 18, (10, 10), 9, (0.9, 1.4), 0),
+        TRAINING: SplitPlan(30, 27, (10, 10), 9, (0.9, 1.4), 2),
+        VALIDATION: SplitPlan(20, 18, (10, 10), 9, (0.9, 1.4), 1),
+        TESTING: SplitPlan(20, 18, (10, 10), 9, (0.9, 1.4), 0),
     },
     "small": {
-        "training": SplitPlan(3000, 1200, (120, 250), 80, _FAR, 10, 0.3),
-        "validation": SplitPlan(450, 180, (120, 250), 80, _FAR, 3, 0.3),
-        "testing": SplitPlan(600, 240, (100, 200), 80, _FAR, 0, 0.3),
+        TRAINING: SplitPlan(3000, 1200, (120, 250), 80, _FAR, 10, 0.3),
+        VALIDATION: SplitPlan(450, 180, (120, 250), 80, _FAR, 3, 0.3),
+        TESTING: SplitPlan(600, 240, (100, 200), 80, _FAR, 0, 0.3),
     },
     "paper": {
-        "training": SplitPlan(10000, 3400, (150, 350), 80, _FAR, 30, 0.3),
-        "validation": SplitPlan(1500, 500, (150, 350), 80, _FAR, 6, 0.3),
-        "testing": SplitPlan(1500, 500, (150, 350), 80, _FAR, 0, 0.3),
+        TRAINING: SplitPlan(10000, 3400, (150, 350), 80, _FAR, 30, 0.3),
+        VALIDATION: SplitPlan(1500, 500, (150, 350), 80, _FAR, 6, 0.3),
+        TESTING: SplitPlan(1500, 500, (150, 350), 80, _FAR, 0, 0.3),
     },
 }
 
@@ -111,7 +111,7 @@ class DatasetSummary:
 
 def _split_worlds(split: str, plan: SplitPlan, seq: np.random.SeedSequence) -> tuple[list, list]:
     """(steering worlds, collision worlds): named ones for testing, fresh ones otherwise."""
-    if split == "testing":
+    if split == TESTING:
         return [named_world(n) for n in TEST_STEERING_WORLDS], [
             named_world(n) for n in TEST_COLLISION_WORLDS
         ]
@@ -148,9 +148,9 @@ def _write_experiment(
             f"{s:.6f},{t},{v:.4f}"
             for s, t, v in zip(flight.labels, stamps, flight.speeds, strict=True)
         ]
-        (folder / "sync_steering.txt").write_text("\n".join([STEER_HEADER, *rows]) + "\n")
+        (folder / STEER_FILE).write_text("\n".join([STEER_HEADER, *rows]) + "\n")
     else:
-        (folder / "labels.txt").write_text("".join(f"{int(y)}\n" for y in flight.labels))
+        (folder / COLL_FILE).write_text("".join(f"{int(y)}\n" for y in flight.labels))
     meta = {
         **meta,
         "world": flight.world,

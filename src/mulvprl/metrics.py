@@ -1,0 +1,145 @@
+"""Steering and collision metrics of the paper (RMSE, EVA, acc_ε; accuracy, precision, recall, F1),
+with the trivial references that say whether a model learned anything at all.
+
+One torchmetrics `MetricCollection` per task for the model's predictions, and one per task for
+the references (the training set's steering mean as a constant prediction, its majority class),
+so that each collection is updated with one pair of tensors and nothing branches on metric names.
+"""
+
+from __future__ import annotations
+
+import torch
+import torch.nn.functional as F
+import torchmetrics as tm
+from torch import nn
+
+from mulvprl.tasks import COLL, STEER
+
+COLLISION_THRESHOLD = 0.5
+
+
+def collision_decisions(prob: torch.Tensor) -> torch.Tensor:
+    """0/1 collision predictions, positive where p >= 0.5 as in the paper and DroNet (torchmetrics
+    would count only p > threshold positive), as integers so torchmetrics takes them as they are."""
+    return (prob >= COLLISION_THRESHOLD).long()
+
+
+class RegressionAccuracy(tm.Metric):
+    """acc_ε = mean(|ŷ − y| < ε) for each ε, the regression accuracy of ViViT+CL / the paper's
+    Table 2; computes {"acc_<ε>": value}."""
+
+    full_state_update = False
+
+    def __init__(self, epsilons: tuple[float, ...]) -> None:
+        super().__init__()
+        self.epsilons = tuple(epsilons)
+        self.add_state("hits", default=torch.zeros(len(self.epsilons)), dist_reduce_fx="sum")
+        self.add_state("total", default=torch.tensor(0.0), dist_reduce_fx="sum")
+
+    def update(self, preds: torch.Tensor, target: torch.Tensor) -> None:
+        error = (preds - target).abs()
+        self.hits += torch.stack([(error < e).sum() for e in self.epsilons])
+        self.total += target.numel()
+
+    def compute(self) -> dict[str, torch.Tensor]:
+        return {f"acc_{e:g}": self.hits[i] / self.total for i, e in enumerate(self.epsilons)}
+
+
+def _collection(metrics: dict[str, tm.Metric], prefix: str) -> tm.MetricCollection:
+    # No compute groups: they merge metrics of one type whose states happen to be equal after the
+    # first batch, which two acc_ε or two counts could be by chance.
+    return tm.MetricCollection(metrics, prefix=prefix, compute_groups=False)
+
+
+class NavigationMetrics(nn.Module):
+    """Metrics over a mixed batch: steering metrics on steering samples, collision metrics on
+    collision samples. Tasks without a head, or without samples in the split, are left out;
+    `references=False` leaves out the references (which need the training split's statistics,
+    `set_references`)."""
+
+    def __init__(
+        self,
+        tasks: tuple[str, ...],
+        epsilons: tuple[float, ...] = (0.05, 0.1, 0.2),
+        references: bool = True,
+    ) -> None:
+        super().__init__()
+        self.tasks = tuple(t for t in ("steer", "coll") if t in tasks)
+        model: dict[str, tm.MetricCollection] = {}
+        reference: dict[str, tm.MetricCollection] = {}
+        if "steer" in self.tasks:
+            model["steer"] = _collection(
+                {
+                    "mse": tm.MeanSquaredError(),
+                    "rmse": tm.MeanSquaredError(squared=False),
+                    "eva": tm.ExplainedVariance(),
+                    "acc": RegressionAccuracy(tuple(epsilons)),
+                },
+                "steer_",
+            )
+            reference["steer"] = _collection(
+                {"rmse_constant": tm.MeanSquaredError(squared=False)}, "steer_"
+            )
+        if "coll" in self.tasks:
+            model["coll"] = _collection(
+                {
+                    "acc": tm.classification.BinaryAccuracy(),
+                    "precision": tm.classification.BinaryPrecision(),
+                    "recall": tm.classification.BinaryRecall(),
+                    "f1": tm.classification.BinaryF1Score(),
+                },
+                "coll_",
+            )
+            self.coll_bce = tm.MeanMetric()
+            reference["coll"] = _collection(
+                {"acc_majority": tm.classification.BinaryAccuracy()}, "coll_"
+            )
+        self.model = nn.ModuleDict(model)
+        self.references = nn.ModuleDict(reference if references else {})
+        # Training-set references: the steering mean and the majority collision class.
+        self.register_buffer("steer_mean", torch.tensor(0.0), persistent=False)
+        self.register_buffer("coll_majority", torch.tensor(0.0), persistent=False)
+
+    def set_references(self, steer_mean: float, coll_majority: int) -> None:
+        self.steer_mean.fill_(steer_mean)
+        self.coll_majority.fill_(coll_majority)
+
+    def update(self, outputs: dict[str, torch.Tensor], batch: dict[str, torch.Tensor]) -> None:
+        label, task = batch["label"], batch["task"]
+        steer, coll = task == STEER, task == COLL
+        if "steer" in self.model and steer.any():
+            y, y_hat = label[steer], outputs["steer"][steer].float()
+            self.model["steer"].update(y_hat, y)
+            if "steer" in self.references:
+                self.references["steer"].update(self.steer_mean.expand_as(y), y)
+        if "coll" in self.model and coll.any():
+            y, logit = label[coll], outputs["coll"][coll].float()
+            self.coll_bce.update(F.binary_cross_entropy_with_logits(logit, y, reduction="none"))
+            self.model["coll"].update(collision_decisions(torch.sigmoid(logit)), y.long())
+            if "coll" in self.references:
+                self.references["coll"].update(self.coll_majority.long().expand_as(y), y.long())
+
+    def compute(self) -> dict[str, torch.Tensor]:
+        """Values of the metrics that saw samples (torchmetrics syncs them across processes)."""
+        values: dict[str, torch.Tensor] = {}
+        for task in self.tasks:
+            if not _updated(self.model[task]):
+                continue
+            values.update(self.model[task].compute())
+            if task == "coll":
+                values["coll_bce"] = self.coll_bce.compute()
+            if task in self.references:
+                values.update(self.references[task].compute())
+        # The loss over the whole split, each task weighted 1 (what checkpoint selection compares).
+        values["loss"] = values.get("steer_mse", 0.0) + values.get("coll_bce", 0.0)
+        return values
+
+    def reset(self) -> None:
+        for collection in [*self.model.values(), *self.references.values()]:
+            collection.reset()
+        if "coll" in self.model:
+            self.coll_bce.reset()
+
+
+def _updated(collection: tm.MetricCollection) -> bool:
+    return all(metric.update_called for metric in collection.values())

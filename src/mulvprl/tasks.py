@@ -1,0 +1,21 @@
+"""The two tasks, the three splits and the label files: the names the simulator writes, the data
+layer reads, and the losses, metrics and evaluation select by. Declared here once, so that no
+layer imports another just for them.
+
+A batch's `task` tensor holds the ids (`STEER`, `COLL`); heads, projections and metric keys use
+the names (`TASK_NAMES[STEER] == "steer"`).
+"""
+
+STEER = 0
+COLL = 1
+TASK_NAMES = {STEER: "steer", COLL: "coll"}
+
+TRAINING = "training"
+VALIDATION = "validation"
+TESTING = "testing"
+SPLITS = (TRAINING, VALIDATION, TESTING)
+
+# The DroNet/HDIN layout: an experiment folder holds one of these, which gives its task.
+STEER_FILE = "sync_steering.txt"
+COLL_FILE = "labels.txt"
+LABEL_FILES = {STEER: STEER_FILE, COLL: COLL_FILE}
