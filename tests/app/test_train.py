@@ -153,11 +153,15 @@ def test_trainer_overrides_apply_to_every_stage(compose_train) -> None:
 
 def test_hdin_and_dronet_get_table_one_hyperparameters() -> None:
     hdin = compose_config("data=hdin", "data.root=/nowhere")
-    assert hdin.stages.contrastive.module.temperature == 0.25
+    assert hdin.stages.contrastive.module.loss.temperature == 0.25
+    # Table 1's β schedule, the same object in both stages.
+    assert hdin.stages.contrastive.module.loss.beta == hdin.stages.head.module.loss.beta
+    assert hdin.stages.head.module.loss.beta.epoch0 == 3
     assert hdin.stages.contrastive.trainer.max_epochs == 100
     assert hdin.data.batch_size == 48
     dronet = compose_config("data=dronet", "data.root=/nowhere")
-    assert dronet.stages.contrastive.module.temperature == 0.2
+    assert dronet.stages.contrastive.module.loss.temperature == 0.2
+    assert dronet.stages.head.module.loss.beta.decay == 0.2
     assert dronet.stages.contrastive.module.lr_decay == 1e-5
     assert dronet.data.batch_size == 32
 
