@@ -13,7 +13,7 @@ import torch.nn.functional as F
 import torchmetrics as tm
 from torch import nn
 
-from mulvprl.tasks import COLL, STEER
+from mulvprl.tasks import COLL, STEER, TASK_NAMES
 
 COLLISION_THRESHOLD = 0.5
 
@@ -64,7 +64,7 @@ class NavigationMetrics(nn.Module):
         references: bool = True,
     ) -> None:
         super().__init__()
-        self.tasks = tuple(t for t in ("steer", "coll") if t in tasks)
+        self.tasks = tuple(t for t in TASK_NAMES.values() if t in tasks)
         model: dict[str, tm.MetricCollection] = {}
         reference: dict[str, tm.MetricCollection] = {}
         if "steer" in self.tasks:
