@@ -11,7 +11,7 @@ from mulvprl.tasks import STEER
 
 
 class ImitationStage(PolicyStage):
-    """One stage, end to end, with `loss`: MSE(steering) on the steering samples + λ·MSE between
+    """One stage, end to end, with `loss` (default: λ = 1, target detached): MSE(steering) on the steering samples + λ·MSE between
     the predicted z'_{t+1} and the encoder's embedding of the batch's future frame, over every
     sequence (the next-frame prediction needs no label). DeepExplorer+SIL and DeepExplorer_MulVPRL.
     """
@@ -20,14 +20,14 @@ class ImitationStage(PolicyStage):
         self,
         network: DeepExplorerNet,
         optimizer: OptimizerFactory,
-        loss: DeepExplorerLoss,
+        loss: DeepExplorerLoss | None = None,
         lr_decay: float = 0.0,
         l2: float = 0.0,
     ) -> None:
         super().__init__(network.tasks, optimizer=optimizer, lr_decay=lr_decay, l2=l2)
         self.save_hyperparameters(ignore=["network", "optimizer", "loss"])
         self.network = network
-        self.loss = loss
+        self.loss = DeepExplorerLoss() if loss is None else loss
 
     def forward(self, frames: torch.Tensor) -> dict[str, torch.Tensor]:
         """Steering value for each sequence of observed frames."""
