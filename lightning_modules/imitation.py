@@ -11,9 +11,10 @@ from mulvprl.tasks import STEER
 
 
 class ImitationStage(PolicyStage):
-    """One stage, end to end, with `loss` (default: λ = 1, target detached): MSE(steering) on the steering samples + λ·MSE between
-    the predicted z'_{t+1} and the encoder's embedding of the batch's future frame, over every
-    sequence (the next-frame prediction needs no label). DeepExplorer+SIL and DeepExplorer_MulVPRL.
+    """One stage, end to end, with `loss` (default: λ = 1, target detached): MSE(steering) on the
+    steering samples + λ·MSE between the predicted z'_{t+1} and the encoder's embedding of the
+    batch's future frame, over every sequence (the next-frame prediction needs no label).
+    DeepExplorer+SIL and DeepExplorer_MulVPRL.
     """
 
     def __init__(
