@@ -3,6 +3,7 @@
 from mulvprl.lightning_modules.base import PolicyStage, StageModule
 from mulvprl.lightning_modules.callbacks import (
     AtomicCheckpointIO,
+    BestCheckpoint,
     LastCheckpoint,
     ResumeState,
     RunConfig,
@@ -14,6 +15,7 @@ from mulvprl.lightning_modules.views import TwoViewStage
 
 __all__ = [
     "AtomicCheckpointIO",
+    "BestCheckpoint",
     "ContrastiveStage",
     "ImitationStage",
     "LastCheckpoint",

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 import random
+import shutil
 from pathlib import Path
 from typing import Any
 
@@ -83,6 +84,38 @@ class AtomicCheckpointIO(TorchCheckpointIO):
                 f"{path}: could not write the checkpoint ({reason}); the previous one is kept"
             ) from error
         os.replace(tmp, path)
+
+
+class BestCheckpoint(ModelCheckpoint):
+    """The best checkpoint so far, also as `<stage>/best.ckpt`: a name that commands and docs can
+    give before the run ends, beside Lightning's epoch-numbered file (`best-003.ckpt`).
+
+    `best.ckpt` is a hard link to that file (a copy where the filesystem has none), swapped in by
+    a rename, so a reader never sees half a file; it is re-synced after every top-k save, which
+    also repairs it after a crash between the two writes.
+    """
+
+    STABLE_NAME = "best.ckpt"
+
+    def _save_topk_checkpoint(
+        self, trainer: pl.Trainer, monitor_candidates: dict[str, torch.Tensor]
+    ) -> None:
+        super()._save_topk_checkpoint(trainer, monitor_candidates)
+        if trainer.is_global_zero and self.best_model_path and self.dirpath:
+            link_atomic(Path(self.best_model_path), Path(self.dirpath) / self.STABLE_NAME)
+
+
+def link_atomic(source: Path, target: Path) -> None:
+    """Make `target` the same file as `source`, replacing any previous `target` in one rename."""
+    if target.exists() and os.path.samefile(source, target):
+        return
+    tmp = target.with_name(f".{target.name}.tmp")
+    tmp.unlink(missing_ok=True)
+    try:
+        os.link(source, tmp)
+    except OSError:  # no hard links here (some network and FUSE filesystems)
+        shutil.copyfile(source, tmp)
+    os.replace(tmp, target)
 
 
 class LastCheckpoint(ModelCheckpoint):

@@ -1,6 +1,7 @@
-# Completed per stage by the app (dirpath, monitor). The best checkpoint is the one tested.
+# Completed per stage by the app (dirpath, monitor). The best checkpoint is the one tested; it is
+# also <stage>/best.ckpt (the same file), the name to give mulvprl-eval, -fly and -export.
 best_checkpoint:
-  _target_: lightning.pytorch.callbacks.ModelCheckpoint
+  _target_: mulvprl.lightning_modules.BestCheckpoint
   _partial_: true
   filename: "best-{epoch:03d}"
   save_top_k: 1

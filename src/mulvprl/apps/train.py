@@ -34,7 +34,7 @@ from mulvprl.apps.run_dir import (
     write_json_atomic,
 )
 from mulvprl.errors import exit_on_user_error
-from mulvprl.lightning_modules import AtomicCheckpointIO, ResumeState, RunConfig
+from mulvprl.lightning_modules import AtomicCheckpointIO, BestCheckpoint, ResumeState, RunConfig
 from mulvprl.memory import GIB, estimate, plan_checkpointing
 from mulvprl.models import count_parameters
 
@@ -100,6 +100,15 @@ def fit_in_memory(
     )
 
 
+def stable_best(best_model_path: str, stage_dir: Path) -> str:
+    """`<stage>/best.ckpt` (the same file as Lightning's `best-NNN.ckpt`, and a name that stays
+    valid when the best changes); `last.ckpt` for a stage without a best checkpoint."""
+    stable = stage_dir / BestCheckpoint.STABLE_NAME
+    if best_model_path and stable.is_file():
+        return str(stable)
+    return best_model_path or str(stage_dir / "last.ckpt")
+
+
 def train(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
     """Fit every stage of `cfg.stages` in order, test the last one, write metrics.json."""
     # Under DDP every process runs this function; only the first one writes run files.
@@ -150,7 +159,7 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
             fit_in_memory(cfg, what, module, trainer, datamodule)
             resume_from = resumable_checkpoint(stage_dir)
             trainer.fit(module, datamodule=datamodule, ckpt_path=resume_from)
-            best[name] = trainer.checkpoint_callback.best_model_path or str(stage_dir / "last.ckpt")
+            best[name] = stable_best(trainer.checkpoint_callback.best_model_path, stage_dir)
             if is_main:
                 write_json_atomic(stage_dir / STAGE_DONE_FILE, {"best_checkpoint": best[name]})
         if name != final:
