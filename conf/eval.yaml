@@ -28,5 +28,9 @@ hydra:
   # No .hydra/ here: mulvprl-compare takes a folder whose .hydra/config.yaml names a system for a
   # training run, and this folder lies inside one.
   output_subdir: null
+  callbacks:  # an unwritable output folder is a one-line error, not Hydra's traceback
+    output_folder_check:
+      _target_: mulvprl.apps.cli.OutputFolderCheck
+      hint: out_dir
   job:
     chdir: false

@@ -1,5 +1,5 @@
 # mulvprl-export: the deployable graphs of a trained system, checked against PyTorch (docs/flight.md).
-#   mulvprl-export ckpt=outputs/runs/mulvprl/sim/default/head/best-003.ckpt format=onnx quantize=int8
+#   mulvprl-export ckpt=outputs/runs/mulvprl/sim/default/head/best.ckpt format=onnx quantize=int8
 ckpt: ???           # a .ckpt written by mulvprl-train
 format: onnx        # onnx | torchscript
 quantize: null      # null | int8 (ONNX Runtime static quantisation, calibrated on validation frames)

@@ -37,6 +37,10 @@ hydra:
   sweep:
     dir: ${paths.output_dir}/flights
     subdir: ${fly_label:${policy},${ckpt},${coll_ckpt}}/${world}/${run_slug:${hydra:job.override_dirname}}
+  callbacks:  # an unwritable output folder is a one-line error, not Hydra's traceback
+    output_folder_check:
+      _target_: mulvprl.apps.cli.OutputFolderCheck
+      hint: paths.output_dir (or MULVPRL_ROOT)
   job:
     chdir: false
     config:

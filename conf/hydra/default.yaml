@@ -11,6 +11,10 @@ sweep:
 callbacks:
   sweep_report:
     _target_: mulvprl.apps.sweep.SweepReport
+  # An unwritable run folder is a one-line error, before Hydra writes .hydra/ and the log into it.
+  output_folder_check:
+    _target_: mulvprl.apps.cli.OutputFolderCheck
+    hint: paths.output_dir (or MULVPRL_ROOT)
 job:
   chdir: false
   config:

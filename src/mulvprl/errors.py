@@ -18,12 +18,15 @@ class CheckpointError(MulvprlError):
 
 
 def find_user_error(error: BaseException) -> "MulvprlError | None":
-    """The MulvprlError behind `error`, also when a library (Hydra's instantiate) wrapped it."""
+    """The MulvprlError behind `error`, also when a library (Hydra's instantiate) wrapped it; an
+    OSError on a named file (unwritable, full, not a folder) is the user's too."""
     seen: set[int] = set()
     current: BaseException | None = error
     while current is not None and id(current) not in seen:
         if isinstance(current, MulvprlError):
             return current
+        if isinstance(current, OSError) and current.filename is not None:
+            return MulvprlError(f"{current.filename}: {current.strerror or current}")
         seen.add(id(current))
         current = current.__cause__ or current.__context__
     return None

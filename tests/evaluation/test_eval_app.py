@@ -181,3 +181,19 @@ def test_steering_only_system_has_no_collision_outputs(tiny_sim_root, tmp_path: 
     with open(tmp_path / "eval" / "predictions.csv") as f:
         rows = list(csv.DictReader(f))
     assert {r["prediction"] for r in rows if r["task"] == "coll"} == {""}
+
+
+def test_a_stage_one_checkpoint_names_the_final_stage(trained_run, compose_eval) -> None:
+    from mulvprl.apps import export as export_app
+    from mulvprl.apps.fly import load_policy
+
+    stage_one = trained_run["run_dir"] / "contrastive" / "best.ckpt"
+    expected = (
+        f"stage 'contrastive'.*final stage 'head': {trained_run['run_dir'] / 'head' / 'best.ckpt'}"
+    )
+    with pytest.raises(CheckpointError, match=expected):
+        eval_app.run_eval(compose_eval(f"ckpt={stage_one}"))
+    with pytest.raises(CheckpointError, match=expected):
+        load_policy(str(stage_one))
+    with pytest.raises(CheckpointError, match=expected):
+        export_app.export_checkpoint(compose_app("export", f"ckpt={stage_one}"))

@@ -36,6 +36,17 @@ def load_trained(path: str | Path, map_location: str = "cpu") -> TrainedSystem:
     if info is None:
         raise CheckpointError(f"{path}: not a mulvprl-train checkpoint (no run config in it)")
     config = OmegaConf.create(info["config"])
+    final = list(config.stages)[-1]
+    if info["stage"] != final:
+        # An earlier stage (stage I's representation) has no policy to evaluate, fly or export.
+        stage_dir = path.resolve().parent
+        suggestion = (
+            stage_dir.parent / final / "best.ckpt" if stage_dir.name == info["stage"] else None
+        )
+        raise CheckpointError(
+            f"{path}: a checkpoint of stage {info['stage']!r}, which has no policy; use the "
+            f"run's final stage {final!r}: {suggestion or f'<run dir>/{final}/best.ckpt'}"
+        )
     module = instantiate(config.stages[info["stage"]].module)
     try:
         module.load_state_dict(checkpoint["state_dict"], strict=True)

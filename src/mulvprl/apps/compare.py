@@ -9,6 +9,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from mulvprl.apps.cli import check_writable
 from mulvprl.compare import (
     DEFAULT_METRICS,
     build_comparison,
@@ -16,7 +17,7 @@ from mulvprl.compare import (
     metric_key,
     write_comparison,
 )
-from mulvprl.errors import MulvprlError
+from mulvprl.errors import MulvprlError, exit_on_user_error
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -40,6 +41,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 def run(args: argparse.Namespace) -> list[Path]:
     """Find, aggregate and write; warn on stderr about every run that has no results."""
+    if args.out:
+        check_writable(args.out, "--out")
     runs, skipped = find_runs(args.dirs)
     if not runs:
         where = ", ".join(map(str, args.dirs))
@@ -68,11 +71,8 @@ def run(args: argparse.Namespace) -> list[Path]:
 
 
 def main(argv: list[str] | None = None) -> None:
-    try:
+    with exit_on_user_error():
         run(parse_args(argv))
-    except MulvprlError as error:
-        print(f"error: {error}", file=sys.stderr)
-        sys.exit(1)
 
 
 if __name__ == "__main__":

@@ -13,7 +13,6 @@ import uuid
 from pathlib import Path
 from typing import Any
 
-import hydra
 import numpy as np
 import torch
 from hydra.utils import instantiate
@@ -22,6 +21,7 @@ from matplotlib.image import imread
 from omegaconf import DictConfig, OmegaConf, open_dict
 
 from mulvprl.apps.checkpoints import load_trained
+from mulvprl.apps.cli import hydra_app
 from mulvprl.apps.loggers import WANDB_ID_FILE, wandb_credentials_found
 from mulvprl.apps.run_dir import METRICS_FILE, register_resolvers, write_json_atomic
 from mulvprl.errors import MulvprlError, exit_on_user_error
@@ -78,7 +78,7 @@ def data_config(cfg: DictConfig, run_config: DictConfig) -> DictConfig:
 def run_eval(cfg: DictConfig) -> dict[str, Any]:
     """Evaluate `cfg.ckpt` on `cfg.split`; write the files into `cfg.out_dir`; return metrics."""
     if OmegaConf.is_missing(cfg, "ckpt"):
-        raise MulvprlError("ckpt: missing (usage: mulvprl-eval ckpt=RUN/STAGE/best-*.ckpt)")
+        raise MulvprlError("ckpt: missing (usage: mulvprl-eval ckpt=RUN/STAGE/best.ckpt)")
     trained = load_trained(cfg.ckpt)
     run_config = trained.config
     datamodule = instantiate(data_config(cfg, run_config))
@@ -202,7 +202,7 @@ def log_results(
             logger.experiment.finish()
 
 
-@hydra.main(version_base="1.3", config_path="pkg://mulvprl.conf", config_name="eval")
+@hydra_app("eval")
 def main(cfg: DictConfig) -> None:
     with exit_on_user_error():
         run_eval(cfg)

@@ -14,13 +14,13 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-import hydra
 import numpy as np
 import torch
 from hydra.utils import instantiate
 from omegaconf import DictConfig
 
 from mulvprl.apps.checkpoints import load_trained
+from mulvprl.apps.cli import check_writable, hydra_app
 from mulvprl.apps.run_dir import write_json_atomic
 from mulvprl.errors import MulvprlError, exit_on_user_error
 from mulvprl.export import (
@@ -92,9 +92,12 @@ def export_checkpoint(cfg: DictConfig) -> dict[str, Any]:
     if cfg.quantize and cfg.format != "onnx":
         raise MulvprlError("quantize=int8: needs format=onnx (ONNX Runtime quantisation)")
     ckpt = Path(cfg.ckpt)
+    if cfg.out:
+        check_writable(cfg.out, "out")
     trained = load_trained(ckpt)
     module, config = trained.module, trained.config
     out = Path(cfg.out) if cfg.out else ckpt.parent / f"{ckpt.stem}-export"
+    check_writable(out, "out")
     suffix = SUFFIX.get(cfg.format, "")
     checks = windows(config, "testing", int(cfg.check_windows))
     example = torch.from_numpy(checks[0])
@@ -208,7 +211,7 @@ def summary_lines(report: dict[str, Any]) -> list[str]:
     return lines
 
 
-@hydra.main(version_base="1.3", config_path="pkg://mulvprl.conf", config_name="export")
+@hydra_app("export")
 def main(cfg: DictConfig) -> None:
     with exit_on_user_error():
         report = export_checkpoint(cfg)

@@ -15,12 +15,12 @@ from pathlib import Path
 from typing import Any
 
 import cv2
-import hydra
 import torch
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
 from mulvprl.apps.checkpoints import load_trained
+from mulvprl.apps.cli import hydra_app
 from mulvprl.apps.run_dir import register_resolvers, write_json_atomic
 from mulvprl.control import (
     OUTCOMES,
@@ -185,7 +185,7 @@ def run_flight(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
     return metrics
 
 
-@hydra.main(version_base="1.3", config_path="pkg://mulvprl.conf", config_name="fly")
+@hydra_app("fly")
 def main(cfg: DictConfig) -> None:
     run_dir = Path(HydraConfig.get().runtime.output_dir)
     with exit_on_user_error():

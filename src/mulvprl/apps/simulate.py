@@ -2,16 +2,18 @@
 
 from pathlib import Path
 
-import hydra
 from omegaconf import DictConfig
 
+from mulvprl.apps.cli import check_writable, hydra_app
 from mulvprl.errors import exit_on_user_error
 from mulvprl.sim import record_dataset
 
 
-@hydra.main(version_base="1.3", config_path="pkg://mulvprl.conf", config_name="simulate")
+@hydra_app("simulate")
 def main(cfg: DictConfig) -> None:
     with exit_on_user_error():
+        # The dataset is built in a sibling folder of `out` and renamed into place.
+        check_writable(Path(cfg.out).parent, "out")
         summary = record_dataset(
             Path(cfg.out),
             scale=cfg.scale,

@@ -13,7 +13,6 @@ import warnings
 from pathlib import Path
 from typing import Any
 
-import hydra
 import lightning.pytorch as pl
 from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
@@ -23,6 +22,7 @@ from lightning.pytorch.utilities import rank_zero_only
 from omegaconf import DictConfig, OmegaConf, open_dict
 
 from mulvprl.allocator import keep_freed_memory
+from mulvprl.apps.cli import hydra_app
 from mulvprl.apps.loggers import build_loggers, finish_loggers
 from mulvprl.apps.report import print_results
 from mulvprl.apps.run_dir import (
@@ -179,7 +179,7 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
     return metrics
 
 
-@hydra.main(version_base="1.3", config_path="pkg://mulvprl.conf", config_name="train")
+@hydra_app("train")
 def main(cfg: DictConfig) -> None:
     hydra_cfg = HydraConfig.get()
     run_dir = Path(hydra_cfg.runtime.output_dir)
