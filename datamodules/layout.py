@@ -82,24 +82,38 @@ def _ordered_frames(images: Path) -> list[Path]:
     return [files[i] for i in order]
 
 
-def _column0(path: Path, delimiter: str | None, skip_header: bool) -> np.ndarray:
-    lines = [line for line in path.read_text().splitlines() if line.strip()]
-    if skip_header and lines and lines[0].lstrip().startswith("#"):
-        lines = lines[1:]
-    first = [line.split(delimiter)[0].strip() for line in lines]
+def _column0(path: Path, delimiter: str | None, skip_header: bool) -> tuple[np.ndarray, list[int]]:
+    """Column 0 of every non-blank line, and the lines' numbers in the file (1-based, header and
+    blank lines counted) for error messages."""
+    rows = [(n, line) for n, line in enumerate(path.read_text().splitlines(), 1) if line.strip()]
+    if skip_header and rows and rows[0][1].lstrip().startswith("#"):
+        rows = rows[1:]
+    first = [line.split(delimiter)[0].strip() for _, line in rows]
     try:
         values = np.array(first, dtype=np.float64)
     except ValueError:
-        row = next(i for i, v in enumerate(first) if not _is_number(v))
+        i = next(i for i, v in enumerate(first) if not _is_number(v))
         raise DatasetError(
-            f"{path}: row {row + 1} column 0 is {first[row]!r} (expected a number)"
+            f"{path}: line {rows[i][0]} column 0 is {first[i]!r} ({_expected(first[i], delimiter)})"
         ) from None
     if not np.isfinite(values).all():
-        row = int(np.flatnonzero(~np.isfinite(values))[0])
+        i = int(np.flatnonzero(~np.isfinite(values))[0])
         raise DatasetError(
-            f"{path}: row {row + 1} column 0 is {first[row]!r} (expected a finite number)"
+            f"{path}: line {rows[i][0]} column 0 is {first[i]!r} (expected a finite number)"
         )
-    return values.astype(np.float32)
+    return values.astype(np.float32), [n for n, _ in rows]
+
+
+def _expected(text: str, delimiter: str | None) -> str:
+    """What a column-0 value that is not a number should have been, naming a likely delimiter
+    mix-up (DroNet's steering files are comma-separated, its collision files whitespace)."""
+    if delimiter == ",":
+        parts = re.split(r"[\s;]+", text)
+        if len(parts) > 1 and _is_number(parts[0]):
+            return "expected comma-separated values, the label first"
+    elif "," in text and _is_number(text.split(",")[0]):
+        return "expected whitespace-separated values, the label first, not commas"
+    return "expected a number"
 
 
 def _is_number(text: str) -> bool:
@@ -111,7 +125,7 @@ def _is_number(text: str) -> bool:
 
 
 def _read_steering(path: Path) -> np.ndarray:
-    labels = _column0(path, delimiter=",", skip_header=True)
+    labels, _ = _column0(path, delimiter=",", skip_header=True)
     large = int((np.abs(labels) > STEER_WARN_ABS).sum())
     if large:
         warnings.warn(
@@ -123,11 +137,11 @@ def _read_steering(path: Path) -> np.ndarray:
 
 
 def _read_collision(path: Path) -> np.ndarray:
-    labels = _column0(path, delimiter=None, skip_header=False)
+    labels, lines = _column0(path, delimiter=None, skip_header=False)
     bad = np.flatnonzero((labels != 0) & (labels != 1))
     if bad.size:
-        row = int(bad[0])
+        i = int(bad[0])
         raise DatasetError(
-            f"{path}: row {row + 1} collision label is {labels[row]:g} (expected 0 or 1)"
+            f"{path}: line {lines[i]} collision label is {labels[i]:g} (expected 0 or 1)"
         )
     return labels

@@ -11,6 +11,8 @@ import numpy as np
 
 from mulvprl.errors import DatasetError, MulvprlError
 
+from .images import read_grey
+
 # Bump when the pixels produced for the same key change, so old frame caches are not reused.
 _VERSION = 1
 
@@ -49,10 +51,7 @@ class Preprocess:
 
     def decode(self, path: Path) -> np.ndarray:
         """The raw greyscale image (H0, W0) uint8, as DroNet reads it."""
-        image = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
-        if image is None:
-            raise DatasetError(f"{path}: cannot decode image (missing, corrupt or truncated)")
-        return image
+        return read_grey(path)
 
     def apply(self, image: np.ndarray) -> np.ndarray:
         """Resize (skipped when the size already matches) and crop one raw greyscale image."""

@@ -69,7 +69,7 @@ def test_interrupted_build_is_never_taken_for_a_finished_one(
     bad = read_split(dataset_root, "training")[2].frames[4]
     good = bad.read_bytes()
     bad.write_bytes(good[:20])
-    with pytest.raises(DatasetError, match=rf"{bad.name}: cannot decode image"):
+    with pytest.raises(DatasetError, match=rf"{bad.name}: (cannot decode image|truncated JPEG)"):
         _open(dataset_root, tmp_path / "cache")
     assert list((tmp_path / "cache").glob("*/*")) == []  # no partial folder left behind
     bad.write_bytes(good)
@@ -91,3 +91,16 @@ def test_only_touched_mtime_also_invalidates(dataset_root: Path, tmp_path: Path)
     os.utime(frame, ns=(1, frame.stat().st_mtime_ns + 1))
     with pytest.warns(UserWarning, match=r"no longer matches"):
         assert _open(dataset_root, tmp_path / "cache").folder != first.folder
+
+
+def test_truncated_jpeg_stops_the_build_naming_it(tmp_path: Path) -> None:
+    from layout_fixtures import frame_image, write_experiment
+
+    paths = write_experiment(tmp_path / "training" / "steer1", [0.0, 0.1, 0.2], "steer", 0)
+    jpg = paths[1].with_suffix(".jpg")
+    cv2.imwrite(str(jpg), frame_image(1))
+    paths[1].unlink()
+    jpg.write_bytes(jpg.read_bytes()[:-200])
+    with pytest.raises(DatasetError, match=rf"{jpg.name}: truncated JPEG"):
+        _open(tmp_path, tmp_path / "cache")
+    assert _finished(tmp_path / "cache") == []

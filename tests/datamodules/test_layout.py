@@ -76,10 +76,15 @@ def test_label_rows_differ_from_frames(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("task", "text", "expected"),
     [
-        ("steer", "# h\n0.1,0\nabc,0\n", r"sync_steering.txt: row 2 column 0 is 'abc'"),
-        ("steer", "# h\n0.1,0\nnan,0\n", r"sync_steering.txt: row 2 column 0 is 'nan'"),
-        ("coll", "0\n2\n", r"labels.txt: row 2 collision label is 2 \(expected 0 or 1\)"),
-        ("coll", "0 5\n- 1\n", r"labels.txt: row 2 column 0 is '-'"),
+        # Line numbers are the file's own: the header and blank lines count.
+        ("steer", "# h\n0.1,0\nabc,0\n", r"sync_steering.txt: line 3 column 0 is 'abc'"),
+        ("steer", "# h\n0.1,0\n\nnan,0\n", r"sync_steering.txt: line 4 column 0 is 'nan'"),
+        ("coll", "0\n2\n", r"labels.txt: line 2 collision label is 2 \(expected 0 or 1\)"),
+        ("coll", "0 5\n- 1\n", r"labels.txt: line 2 column 0 is '-' \(expected a number\)"),
+        # DroNet's steering files are comma-separated, its collision files whitespace-separated.
+        ("steer", "# h\n0.1\t0\n", r"line 2 column 0 is '0.1\\t0' \(expected comma-separated"),
+        ("steer", "# h\n0.1 0\n", r"line 2 .*\(expected comma-separated values, the label first"),
+        ("coll", "0,5\n1,2\n", r"labels.txt: line 1 .*\(expected whitespace-separated values"),
     ],
 )
 def test_bad_label_values(tmp_path: Path, task: str, text: str, expected: str) -> None:

@@ -61,7 +61,7 @@ def test_corrupt_or_truncated_image_names_the_file(tmp_path: Path, cut: float) -
     data = good.read_bytes()
     bad = tmp_path / "8.jpg"
     bad.write_bytes(data[: int(len(data) * cut)])
-    with pytest.raises(DatasetError, match=r"8.jpg: cannot decode image"):
+    with pytest.raises(DatasetError, match=r"8.jpg: (cannot decode image|truncated JPEG)"):
         Preprocess(64, 48).decode(bad)
 
 
@@ -79,3 +79,32 @@ def test_load_experiment_keeps_order_across_chunks(tmp_path: Path) -> None:
     chunks = list(Preprocess(32, 24).load_experiment(paths, "exp", chunk=2))
     assert [len(c) for c in chunks] == [2, 2, 1]
     assert [frame_id(f) for f in np.concatenate(chunks)] == [0, 1, 2, 3, 4]
+
+
+@pytest.mark.parametrize("suffix", [".jpg", ".png"])
+def test_truncated_frames_are_errors_naming_the_file(tmp_path: Path, suffix: str) -> None:
+    image = np.random.default_rng(0).integers(0, 256, (48, 64), dtype=np.uint8)
+    whole = _write(tmp_path / f"1{suffix}", image)
+    np.testing.assert_array_equal(Preprocess(64, 48).decode(whole), cv2.imread(str(whole), 0))
+    cut = tmp_path / f"2{suffix}"
+    cut.write_bytes(whole.read_bytes()[: whole.stat().st_size // 2])
+    # OpenCV itself decodes the first half and fills the rest with grey, naming no file.
+    assert cv2.imread(str(cut), cv2.IMREAD_GRAYSCALE) is not None or suffix == ".png"
+    with pytest.raises(DatasetError, match=rf"2\{suffix}: truncated"):
+        Preprocess(64, 48).decode(cut)
+
+
+def test_padding_after_the_jpeg_end_marker_is_accepted(tmp_path: Path) -> None:
+    path = _write(tmp_path / "1.jpg", frame_image(3))
+    path.write_bytes(path.read_bytes() + b"\x00" * 16)
+    assert frame_id(Preprocess(64, 48).decode(path)) == 3
+
+
+def test_corrupt_and_empty_files_are_named(tmp_path: Path) -> None:
+    (tmp_path / "junk.jpg").write_bytes(b"this is not an image")
+    (tmp_path / "empty.png").write_bytes(b"")
+    for name in ("junk.jpg", "empty.png"):
+        with pytest.raises(DatasetError, match=rf"{name}: cannot decode image"):
+            Preprocess(64, 48).decode(tmp_path / name)
+    with pytest.raises(DatasetError, match=r"missing.jpg: cannot read image"):
+        Preprocess(64, 48).decode(tmp_path / "missing.jpg")

@@ -13,6 +13,7 @@ import numpy as np
 from mulvprl.control.controller import Command, Controller
 from mulvprl.control.recording import VideoWriter, annotate_frame
 from mulvprl.control.streaming import Policy, Prediction
+from mulvprl.datamodules.images import read_grey
 from mulvprl.errors import DatasetError
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp")
@@ -34,10 +35,7 @@ def read_frames(source: str | Path) -> Iterator[np.ndarray]:
         if not paths:
             raise DatasetError(f"{source}: no {'/'.join(IMAGE_SUFFIXES)} images in this folder")
         for path in paths:
-            image = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
-            if image is None:
-                raise DatasetError(f"{path}: cannot decode image (missing, corrupt or truncated)")
-            yield image
+            yield read_grey(path)
         return
     if not source.is_file():
         raise DatasetError(f"{source}: no such video file or image folder")
