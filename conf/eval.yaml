@@ -11,7 +11,8 @@ defaults:
 
 ckpt: ???
 split: testing  # testing or validation
-# Default: <run dir>/eval/<split>/, where the run dir is the parent of the checkpoint's stage folder.
+# Default: <run dir>/eval/<stage>-<checkpoint name>/<split>/, where the run dir is the parent of
+# the checkpoint's stage folder (one folder per evaluated checkpoint).
 out_dir: ${eval_dir:${oc.select:ckpt,""},${split}}
 device: auto  # auto: cuda when available, else cpu
 precision: null  # null: the run's trainer.precision (what its own test used)

@@ -87,6 +87,23 @@ def test_video_app_streams_footage(tiny_ckpt: Path, tiny_sim_root: Path, tmp_pat
     assert (tmp_path / "annotated.mp4").stat().st_size > 0
 
 
+def test_video_app_writes_under_outputs_not_beside_the_footage(
+    tiny_ckpt: Path, tiny_sim_root: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from mulvprl.apps.video import main
+
+    footage = tmp_path / "dataset" / "images"
+    footage.mkdir(parents=True)
+    for path in sorted((tiny_sim_root / "testing" / "steer001" / "images").iterdir())[:5]:
+        (footage / path.name).write_bytes(path.read_bytes())
+    monkeypatch.setenv("MULVPRL_ROOT", str(tmp_path / "root"))
+    main([str(tiny_ckpt), str(footage)])
+    assert [p.name for p in footage.parent.iterdir()] == ["images"]
+    (out,) = (tmp_path / "root" / "outputs" / "videos").glob("*/images")
+    assert out.parent.name == fly_label("model", str(tiny_ckpt))
+    assert len((out / "predictions.csv").read_text().splitlines()) == 1 + 5
+
+
 def test_a_collision_only_system_flies_only_as_the_collision_policy(
     tiny_ckpt: Path, tiny_sim_root: Path, tmp_path: Path
 ) -> None:

@@ -197,3 +197,32 @@ def test_a_stage_one_checkpoint_names_the_final_stage(trained_run, compose_eval)
         load_policy(str(stage_one))
     with pytest.raises(CheckpointError, match=expected):
         export_app.export_checkpoint(compose_app("export", f"ckpt={stage_one}"))
+
+
+def test_each_checkpoint_keeps_its_own_evaluation(trained_run) -> None:
+    stage_dir = trained_run["run_dir"] / "head"
+    (numbered,) = stage_dir.glob("best-*.ckpt")
+    out_dirs = []
+    for ckpt in (stage_dir / "best.ckpt", numbered, stage_dir / "last.ckpt"):
+        cfg = compose_app("eval", f"ckpt={ckpt}", "device=cpu", "maps=[]", "pictures=false")
+        eval_app.run_eval(cfg)
+        out_dirs.append(Path(cfg.out_dir))
+    run_dir = trained_run["run_dir"].resolve()
+    assert out_dirs[0] == run_dir / "eval" / "head-best" / "testing"
+    assert out_dirs[2] == run_dir / "eval" / "head-last" / "testing"
+    assert len(set(out_dirs)) == 3
+    for out in out_dirs:
+        assert json.loads((out / "metrics.json").read_text())["ckpt"].endswith(".ckpt")
+    assert json.loads((out_dirs[2] / "metrics.json").read_text())["ckpt"].endswith("last.ckpt")
+
+
+def test_stale_pictures_of_an_earlier_evaluation_are_removed(compose_eval) -> None:
+    cfg = compose_eval("maps=[]")
+    out = Path(cfg.out_dir)
+    out.mkdir(parents=True)
+    (out / "map_umap.png").write_bytes(PNG_SIGNATURE)  # drawn by an earlier run with maps=[umap]
+    (out / "notes.txt").write_text("the user's own file")
+    eval_app.run_eval(cfg)
+    assert not (out / "map_umap.png").exists()
+    assert (out / "notes.txt").is_file()
+    assert (out / "steering_curves.png").read_bytes().startswith(PNG_SIGNATURE)

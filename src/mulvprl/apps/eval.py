@@ -2,7 +2,7 @@
 
 On a training run's best checkpoint with the run's own data, the metrics equal the run's test
 metrics (same loader, same NavigationMetrics, same precision). Output goes to
-`<run dir>/eval/<split>/` unless `out_dir=` says otherwise.
+`<run dir>/eval/<stage>-<checkpoint name>/<split>/` unless `out_dir=` says otherwise.
 """
 
 from __future__ import annotations
@@ -38,12 +38,19 @@ from mulvprl.evaluation import (
 from mulvprl.models import count_parameters
 
 PREDICTIONS_FILE = "predictions.csv"
+PICTURES = (
+    "steering_curves.png",
+    "steering_histogram.png",
+    "confusion_matrix.png",
+    "map_*.png",
+)
 # Keys that define the sequence windows: a system's, kept when it is evaluated on other data.
 SEQUENCE_KEYS = ("history", "step", "future", "start")
 
 
 def eval_dir(ckpt: str, split: str) -> str:
-    """`<run dir>/eval/<split>` for `<run dir>/<stage>/<file>.ckpt`.
+    """`<run dir>/eval/<stage>-<checkpoint name>/<split>` for `<run dir>/<stage>/<name>.ckpt`:
+    each checkpoint of a run keeps its own evaluation.
 
     For a path that is not a file Hydra still needs a folder before the app can report the bad
     path, so it gets a scratch one instead of creating folders beside a mistyped path.
@@ -51,7 +58,8 @@ def eval_dir(ckpt: str, split: str) -> str:
     path = Path(ckpt)
     if not path.is_file():
         return str(Path(tempfile.gettempdir()) / "mulvprl-eval" / split)
-    return str(path.resolve().parent.parent / "eval" / split)
+    path = path.resolve()
+    return str(path.parent.parent / "eval" / f"{path.parent.name}-{path.stem}" / split)
 
 
 def register_eval_resolvers() -> None:
@@ -97,6 +105,7 @@ def run_eval(cfg: DictConfig) -> dict[str, Any]:
 
     out_dir = Path(cfg.out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    clear_outputs(out_dir)
     run_info = {"system": run_config.system, "data": datamodule.name, "seed": run_config.seed}
     metrics = {
         **run_info,
@@ -115,6 +124,14 @@ def run_eval(cfg: DictConfig) -> dict[str, Any]:
         log_results(cfg, metrics, pictures, out_dir, run_info, run_config)
     print(f"mulvprl-eval: {cfg.split} of {run_info['data']} -> {out_dir}")
     return metrics
+
+
+def clear_outputs(out_dir: Path) -> None:
+    """Remove the files an earlier evaluation wrote here, so that none (a map that `maps=[]` no
+    longer draws) stays beside the new numbers; other files are left alone."""
+    for pattern in (METRICS_FILE, PREDICTIONS_FILE, *PICTURES):
+        for path in out_dir.glob(pattern):
+            path.unlink()
 
 
 def draw_pictures(
