@@ -141,7 +141,7 @@ def test_cli_writes_into_the_run_dir_without_a_hydra_folder(trained_run) -> None
     ]
     result = subprocess.run(command, capture_output=True, text=True, env=env, timeout=300)
     assert result.returncode == 0, result.stderr[-2000:]
-    out = trained_run["run_dir"] / "eval" / "testing"
+    out = trained_run["run_dir"] / "eval" / "head-best" / "testing"
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["test/steer_rmse"] == trained_run["metrics"]["test/steer_rmse"]
     assert not list(trained_run["run_dir"].rglob(".hydra"))
