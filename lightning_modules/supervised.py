@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from functools import partial
 from pathlib import Path
@@ -64,6 +65,7 @@ class SupervisedStage(PolicyStage):
         self.head_input = head_input
         self.cache_features = cache_features and freeze_backbone
         self.feature_caches = {"train": FeatureCache(), "val": FeatureCache()}
+        self.precompute_seconds: float | None = None
         if backbone_checkpoint is not None:
             self.load_backbone(backbone_checkpoint)
         if freeze_backbone:
@@ -170,11 +172,14 @@ class SupervisedStage(PolicyStage):
         if not hasattr(datamodule, "sequential_loader"):
             return
         cache = self.feature_caches["train"]
+        start = time.perf_counter()
         with torch.no_grad(), self.trainer.precision_plugin.forward_context():
             for batch in datamodule.sequential_loader("training"):
                 batch = self.transfer_batch_to_device(batch, self.device, 0)
                 batch = datamodule.on_after_batch_transfer(batch, 0)
                 cache.lookup(batch["sample"], partial(self.backbone_features, batch["frames"]))
+        # Reported by mulvprl-train with its phase timings.
+        self.precompute_seconds = time.perf_counter() - start
 
     def validation_step(self, batch: dict[str, torch.Tensor], batch_idx: int) -> None:
         self.metrics.update(self.run_heads(self.batch_features(batch, "val")), batch)

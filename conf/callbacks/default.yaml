@@ -12,8 +12,10 @@ last_checkpoint:
   _target_: mulvprl.lightning_modules.LastCheckpoint
   _partial_: true
   every_n_train_steps: 50
+# Named after the stage by the app ("contrastive · epoch 3/3").
 progress_bar:
-  _target_: lightning.pytorch.callbacks.RichProgressBar
+  _target_: mulvprl.apps.console.StageProgressBar
+  _partial_: true
 learning_rate:
   _target_: lightning.pytorch.callbacks.LearningRateMonitor
   logging_interval: step

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import csv
 import errno
 import json
 import os
 import signal
 import subprocess
+import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -76,7 +78,18 @@ def reference(tiny_sim_root: Path, tmp_path_factory: pytest.TempPathFactory) -> 
     return {
         "weights": final_weights(run_dir),
         "metrics": json.loads((run_dir / "metrics.json").read_text()),
+        "csv": logged_rows(run_dir),
     }
+
+
+def logged_rows(run_dir: Path) -> dict[str, list[dict[str, str]]]:
+    """Each stage's metrics.csv rows, without the empty cells (the header may order columns
+    differently when a resumed run met the keys in another order)."""
+    rows = {}
+    for stage in ("contrastive", "head"):
+        with open(run_dir / stage / "csv" / "metrics.csv", newline="") as f:
+            rows[stage] = [{k: v for k, v in row.items() if v != ""} for row in csv.DictReader(f)]
+    return rows
 
 
 @pytest.mark.parametrize(
@@ -102,6 +115,33 @@ def test_sigkill_then_rerun_ends_bitwise_like_uninterrupted(
     for key, value in reference["metrics"].items():
         if key.startswith("test/"):
             assert metrics[key] == value, key
+
+
+def logged_epoch(root: Path, stage: str, epoch: int) -> Callable[[], bool]:
+    """True once the stage's metrics.csv has a row of `epoch` (0-based)."""
+
+    def reached() -> bool:
+        for path in root.glob(f"*/{stage}/csv/metrics.csv"):
+            with open(path, newline="") as f:
+                if any(row.get("epoch") == str(epoch) for row in csv.DictReader(f)):
+                    return True
+        return False
+
+    return reached
+
+
+@pytest.mark.parametrize("stage", ["contrastive", "head"])
+def test_sigkill_then_rerun_keeps_every_logged_row_once(
+    tiny_sim_root: Path, tmp_path: Path, reference: dict, stage: str
+) -> None:
+    # Issue 15 point 4: the rerun used to rewrite metrics.csv, losing the rows before the kill.
+    command = cli(tmp_path, tiny_sim_root)
+    kill_when(command, logged_epoch(runs_dir(tmp_path), stage, 1))  # in the second epoch
+    (run_dir,) = runs_dir(tmp_path).iterdir()
+    subprocess.run(command, env=ENV, check=True, capture_output=True)
+    rows = logged_rows(run_dir)
+    for name, expected in reference["csv"].items():
+        assert rows[name] == expected, name
 
 
 def test_truncated_last_checkpoint_falls_back_to_an_older_one(
@@ -183,3 +223,97 @@ def test_metrics_are_written_atomically(tmp_path: Path, monkeypatch: pytest.Monk
         write_json_atomic(target, {"a": 2})
     assert json.loads(target.read_text()) == {"a": 1}
     assert [p.name for p in tmp_path.iterdir()] == ["metrics.json"]
+
+
+def test_second_identical_run_names_the_holder_and_exits_1(
+    tiny_sim_root: Path, tmp_path: Path
+) -> None:
+    # Issue 15 point 5: both used to train into one run directory (`-v1` checkpoints).
+    command = cli(tmp_path, tiny_sim_root, "trainer.max_epochs=1000")  # still training then
+    first = subprocess.Popen(command, env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        started = file_exists("*/contrastive/last.ckpt", lambda: runs_dir(tmp_path))
+        deadline = time.monotonic() + 300
+        while not started():
+            assert first.poll() is None and time.monotonic() < deadline
+            time.sleep(0.02)
+        second = subprocess.run(command, env=ENV, capture_output=True, text=True, timeout=120)
+        assert first.poll() is None  # the second run is refused while the first trains on
+    finally:
+        first.kill()
+        first.wait()
+    assert second.returncode == 1
+    (run_dir,) = runs_dir(tmp_path).iterdir()
+    last = second.stderr.strip().splitlines()[-1]
+    assert last.startswith(f"error: {run_dir}: in use by pid {first.pid} on ")
+    assert not list(run_dir.rglob("*-v1.ckpt"))
+
+
+def test_run_lock_of_a_killed_process_is_taken_over(tmp_path: Path) -> None:
+    from mulvprl.apps.run_dir import RunLockedError, run_lock
+
+    holder = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            "import time; from pathlib import Path; from mulvprl.apps.run_dir import run_lock\n"
+            f"with run_lock(Path({str(tmp_path)!r})):\n"
+            "    print('locked', flush=True); time.sleep(600)",
+        ],
+        env=ENV,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    assert holder.stdout.readline().strip() == "locked"
+    held = f"in use by pid {holder.pid} on .* since "
+    with pytest.raises(RunLockedError, match=held), run_lock(tmp_path):
+        pass
+    holder.send_signal(signal.SIGKILL)
+    holder.wait()
+    with run_lock(tmp_path):  # the kernel released the dead holder's lock
+        assert f"pid {os.getpid()} " in (tmp_path / ".lock").read_text()
+
+
+def test_the_processes_of_one_ddp_run_are_one_lock_holder(
+    tiny_sim_root: Path, tmp_path: Path
+) -> None:
+    # Lightning's launcher re-runs the command for rank 1 in the same run directory.
+    command = cli(tmp_path, tiny_sim_root, "trainer=ddp_cpu", "trainer.max_epochs=1")
+    result = subprocess.run(command, env=ENV, capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stderr[-3000:]
+    (run_dir,) = runs_dir(tmp_path).iterdir()
+    assert (run_dir / "metrics.json").is_file()
+    assert not list(run_dir.rglob("*-v1.ckpt"))
+
+
+def test_failed_starts_leave_nothing_that_compare_lists(
+    tiny_sim_root: Path, tmp_path: Path
+) -> None:
+    # Issue 15 point 7: each failed command used to leave an "unfinished" run for compare.
+    from mulvprl.compare import find_runs
+
+    outputs = tmp_path / "outputs"
+    bad_data = subprocess.run(
+        cli(tmp_path, tmp_path / "no-such-dataset"), env=ENV, capture_output=True, text=True
+    )
+    assert bad_data.returncode == 1 and "no-such-dataset" in bad_data.stderr
+    (tmp_path / "empty").mkdir()
+    empty = subprocess.run(
+        cli(tmp_path, tmp_path / "empty"), env=ENV, capture_output=True, text=True
+    )
+    assert empty.returncode == 1, empty.stderr[-2000:]
+    flight = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "mulvprl.apps.fly",
+            f"paths.output_dir={outputs}",
+            f"ckpt={tmp_path / 'missing.ckpt'}",
+        ],
+        env=ENV,
+        capture_output=True,
+        text=True,
+    )
+    assert flight.returncode == 1 and "missing.ckpt" in flight.stderr
+    runs, skipped = find_runs([outputs]) if outputs.is_dir() else ([], [])
+    assert runs == [] and skipped == []

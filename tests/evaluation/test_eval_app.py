@@ -226,3 +226,23 @@ def test_stale_pictures_of_an_earlier_evaluation_are_removed(compose_eval) -> No
     assert not (out / "map_umap.png").exists()
     assert (out / "notes.txt").is_file()
     assert (out / "steering_curves.png").read_bytes().startswith(PNG_SIGNATURE)
+
+
+def test_eval_builds_its_loggers_with_the_training_builder(compose_eval, monkeypatch) -> None:
+    # Issue 14: the logger builder existed twice (apps/loggers.py and apps/eval.py).
+    from mulvprl.apps import loggers
+
+    jobs = []
+
+    def spy(logger_cfg, job, resume_step=None):
+        jobs.append(job)
+        return loggers.build_loggers(logger_cfg, job, resume_step)
+
+    monkeypatch.setattr(eval_app, "build_loggers", spy)
+    cfg = compose_eval("logger=csv", "pictures=false")
+    eval_app.run_eval(cfg)
+    (job,) = jobs
+    assert job.log_dir == Path(cfg.out_dir) and job.job_type == "eval"
+    assert job.name == f"eval-{cfg.split}" and cfg.split in job.tags
+    with open(Path(cfg.out_dir) / "csv" / "metrics.csv", newline="") as f:
+        assert "test/steer_rmse" in next(csv.DictReader(f))

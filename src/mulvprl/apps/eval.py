@@ -9,20 +9,19 @@ from __future__ import annotations
 
 import sys
 import tempfile
-import uuid
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch
 from hydra.utils import instantiate
-from lightning.pytorch.loggers import Logger, TensorBoardLogger, WandbLogger
+from lightning.pytorch.loggers import TensorBoardLogger, WandbLogger
 from matplotlib.image import imread
 from omegaconf import DictConfig, OmegaConf, open_dict
 
 from mulvprl.apps.checkpoints import load_trained
 from mulvprl.apps.cli import hydra_app
-from mulvprl.apps.loggers import WANDB_ID_FILE, wandb_credentials_found
+from mulvprl.apps.loggers import LogJob, build_loggers, finish_loggers
 from mulvprl.apps.run_dir import METRICS_FILE, register_resolvers, write_json_atomic
 from mulvprl.errors import MulvprlError, exit_on_user_error
 from mulvprl.evaluation import (
@@ -162,35 +161,6 @@ def draw_pictures(
     return pictures
 
 
-def build_eval_loggers(
-    logger_cfg: DictConfig, out_dir: Path, split: str, run_info: dict[str, Any]
-) -> list[Logger]:
-    """The configured loggers, writing into out_dir; W&B runs join the training runs' group."""
-    loggers: list[Logger] = []
-    for name, entry in logger_cfg.items():
-        factory = instantiate(entry)
-        if name != "wandb":
-            loggers.append(factory(save_dir=str(out_dir), name=name, version=""))
-            continue
-        id_file = out_dir / WANDB_ID_FILE
-        if not id_file.is_file():
-            id_file.write_text(uuid.uuid4().hex[:8])
-        offline = entry.get("offline")
-        loggers.append(
-            factory(
-                save_dir=str(out_dir),
-                name=f"{run_info['system']}/{run_info['data']}/eval-{split}",
-                id=id_file.read_text().strip(),
-                resume="allow",
-                offline=(not wandb_credentials_found()) if offline is None else offline,
-                group=run_info["system"],
-                job_type="eval",
-                tags=[str(run_info["data"]), f"seed={run_info['seed']}", split],
-            )
-        )
-    return loggers
-
-
 def log_results(
     cfg: DictConfig,
     metrics: dict[str, Any],
@@ -205,7 +175,9 @@ def log_results(
         "eval": {k: str(v) for k, v in cfg.items() if k not in ("logger", "data")},
         "run": OmegaConf.to_container(run_config, resolve=True),
     }
-    for logger in build_eval_loggers(cfg.logger, out_dir, cfg.split, run_info):
+    job = LogJob(out_dir, out_dir, f"eval-{cfg.split}", "eval", run_info, tags=(cfg.split,))
+    loggers = build_loggers(cfg.logger, job)
+    for logger in loggers:
         logger.log_hyperparams(hyperparameters)
         logger.log_metrics({k: float(v) for k, v in numbers.items()}, step=0)
         for name, path in pictures.items():
@@ -215,8 +187,7 @@ def log_results(
             elif isinstance(logger, WandbLogger):
                 logger.log_image(key=f"eval/{name}", images=[str(path)], step=0)
         logger.finalize("success")
-        if isinstance(logger, WandbLogger):
-            logger.experiment.finish()
+    finish_loggers(loggers)
 
 
 @hydra_app("eval")

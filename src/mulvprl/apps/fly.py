@@ -21,7 +21,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from mulvprl.apps.checkpoints import load_trained
 from mulvprl.apps.cli import hydra_app
-from mulvprl.apps.run_dir import register_resolvers, write_json_atomic
+from mulvprl.apps.run_dir import discard_failed_start, register_resolvers, write_json_atomic
 from mulvprl.control import (
     OUTCOMES,
     CombinedPolicy,
@@ -185,11 +185,22 @@ def run_flight(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
     return metrics
 
 
+# What a flight writes into its run directory, removed again when it fails (no metrics.json).
+FLIGHT_FILES = (".hydra", "flight.json", "flight.png", "camera.mp4", "camera.gif")
+
+
 @hydra_app("fly")
 def main(cfg: DictConfig) -> None:
-    run_dir = Path(HydraConfig.get().runtime.output_dir)
+    hydra_cfg = HydraConfig.get()
+    run_dir = Path(hydra_cfg.runtime.output_dir)
     with exit_on_user_error():
-        m = run_flight(cfg, run_dir)
+        try:
+            m = run_flight(cfg, run_dir)
+        except Exception:
+            # A failed flight is no row of mulvprl-compare (it used to be one with system None).
+            own = [*FLIGHT_FILES, f"{hydra_cfg.job.name}.log"]
+            discard_failed_start(run_dir, Path(cfg.paths.output_dir), own)
+            raise
     print(
         f"{m['system']} in {m['data']} (seed {m['seed']}): {m['flight/outcome']} after "
         f"{m['flight/path_length_m']:.1f} m, {m['flight/time_s']:.1f} s -> {run_dir}"

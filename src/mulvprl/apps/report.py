@@ -8,6 +8,8 @@ from typing import Any
 from rich.console import Console
 from rich.table import Table
 
+from mulvprl.apps.console import pasteable
+
 
 def print_results(metrics: dict[str, Any], run_dir: Path) -> None:
     table = Table(
@@ -20,4 +22,5 @@ def print_results(metrics: dict[str, Any], run_dir: Path) -> None:
             table.add_row(key, f"{value:.4f}" if isinstance(value, float) else f"{value:,}")
     console = Console()
     console.print(table)
-    console.print(f"Results: {run_dir / 'metrics.json'}")
+    # Not wrapped: a path broken over two lines cannot be pasted.
+    console.print(f"Results: {pasteable(run_dir / 'metrics.json')}", soft_wrap=True)

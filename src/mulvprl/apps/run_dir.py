@@ -2,13 +2,19 @@
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import hashlib
 import json
 import logging
 import os
 import re
+import shutil
+import socket
+import time
+from collections.abc import Iterable, Iterator
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import torch
 from omegaconf import OmegaConf
@@ -20,6 +26,11 @@ log = logging.getLogger(__name__)
 
 METRICS_FILE = "metrics.json"
 STAGE_DONE_FILE = "done.json"
+LOCK_FILE = ".lock"
+
+
+class RunLockedError(MulvprlError):
+    """Another process is running in this run directory."""
 
 
 def run_slug(override_dirname: str) -> str:
@@ -73,3 +84,72 @@ def resumable_checkpoint(stage_dir: Path) -> Path | None:
 
 def read_json(path: Path) -> dict[str, Any] | None:
     return json.loads(path.read_text()) if path.is_file() else None
+
+
+def checkpoint_step(path: Path) -> int:
+    """The global step a checkpoint was taken at (where its resumed run logs from)."""
+    return int(torch.load(path, map_location="cpu", weights_only=True, mmap=True)["global_step"])
+
+
+@contextlib.contextmanager
+def run_lock(run_dir: Path) -> Iterator[None]:
+    """Hold the run directory for this process, or fail naming the process that holds it.
+
+    An flock on an open file: the kernel releases it when its holder dies (SIGKILL included), so
+    a stale lock is never in the way. The processes that Lightning's DDP launcher starts (ranks
+    > 0) join the rank-0 holder and do not call this.
+    """
+    run_dir.mkdir(parents=True, exist_ok=True)
+    path = run_dir / LOCK_FILE
+    with open(path, "a+") as f:
+        try:
+            fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            f.seek(0)
+            holder = f.read().strip() or "another process"
+            raise RunLockedError(
+                f"{run_dir}: in use by {holder}; wait for that run to end or stop it"
+            ) from None
+        write_holder(f)
+        try:
+            yield
+        finally:
+            f.truncate(0)
+
+
+def write_holder(f: IO[str]) -> None:
+    since = time.strftime("%Y-%m-%d %H:%M:%S %Z", time.localtime())
+    f.seek(0)
+    f.truncate()
+    f.write(f"pid {os.getpid()} on {socket.gethostname()} since {since}\n")
+    f.flush()
+
+
+def discard_failed_start(run_dir: Path, output_dir: Path, own: Iterable[str]) -> bool:
+    """Remove what a command that failed before its first checkpoint left in `run_dir`, so that
+    `mulvprl-compare` does not list it; a folder with a checkpoint or results is kept.
+
+    Only `own` entries (Hydra's and the app's files) are removed, and a folder only when that
+    leaves it empty, then its empty parents up to `output_dir`: nothing a user put there goes.
+    """
+    if not run_dir.is_dir() or (run_dir / METRICS_FILE).exists():
+        return False
+    if any(run_dir.rglob("*.ckpt")):
+        return False
+    for name in own:
+        path = run_dir / name
+        if path.is_dir() and not path.is_symlink():
+            shutil.rmtree(path, ignore_errors=True)
+        else:
+            path.unlink(missing_ok=True)
+    output_dir = output_dir.resolve()
+    folder = run_dir.resolve()
+    while True:
+        try:
+            folder.rmdir()
+        except OSError:  # not empty: something else lives there
+            break
+        folder = folder.parent
+        if folder == output_dir or output_dir not in folder.parents:
+            break
+    return True

@@ -23,14 +23,24 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 
 from mulvprl.allocator import keep_freed_memory
 from mulvprl.apps.cli import hydra_app
-from mulvprl.apps.loggers import build_loggers, finish_loggers
+from mulvprl.apps.console import (
+    PhaseTimer,
+    StageSummary,
+    next_steps,
+    route_lightning_logs,
+)
+from mulvprl.apps.loggers import LogJob, build_loggers, finish_loggers
 from mulvprl.apps.report import print_results
 from mulvprl.apps.run_dir import (
+    LOCK_FILE,
     METRICS_FILE,
     STAGE_DONE_FILE,
+    checkpoint_step,
+    discard_failed_start,
     read_json,
     register_resolvers,
     resumable_checkpoint,
+    run_lock,
     write_json_atomic,
 )
 from mulvprl.errors import exit_on_user_error
@@ -57,15 +67,23 @@ def stage_trainer_config(cfg: DictConfig, stage_cfg: DictConfig) -> DictConfig:
 
 
 def build_callbacks(
-    cfg: DictConfig, stage: str, stage_dir: Path, monitor: str, mode: str, config: dict[str, Any]
+    cfg: DictConfig,
+    stage: str,
+    stage_dir: Path,
+    monitor: str,
+    mode: str,
+    config: dict[str, Any],
+    summary: bool = False,
 ) -> list[pl.Callback]:
-    callbacks: list[pl.Callback] = []
+    callbacks: list[pl.Callback] = [StageSummary(stage)] if summary else []
     for name, callback_cfg in (cfg.callbacks or {}).items():
         callback = instantiate(callback_cfg)
         if name == "best_checkpoint":
             callback = callback(dirpath=str(stage_dir), monitor=monitor, mode=mode)
         elif name == "last_checkpoint":
             callback = callback(dirpath=str(stage_dir))
+        elif name == "progress_bar" and not isinstance(callback, pl.Callback):
+            callback = callback(stage=stage)
         callbacks.append(callback)
     # The checkpoint Lightning tests with ckpt_path="best" is the first ModelCheckpoint.
     callbacks.sort(
@@ -109,8 +127,9 @@ def stable_best(best_model_path: str, stage_dir: Path) -> str:
     return best_model_path or str(stage_dir / "last.ckpt")
 
 
-def train(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
+def train(cfg: DictConfig, run_dir: Path, timer: PhaseTimer | None = None) -> dict[str, Any]:
     """Fit every stage of `cfg.stages` in order, test the last one, write metrics.json."""
+    timer = timer or PhaseTimer()
     # Under DDP every process runs this function; only the first one writes run files.
     is_main = rank_zero_only.rank == 0
     run_dir.mkdir(parents=True, exist_ok=True)
@@ -145,28 +164,50 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
             {"backbone_checkpoint": best[stage_cfg.init_from]} if stage_cfg.get("init_from") else {}
         )
         module = instantiate(stage_cfg.module, **extra)
+        # A resumed stage continues its logs from its checkpoint's step.
+        if done is None:
+            resume_from = resumable_checkpoint(stage_dir)
+            resume_step = checkpoint_step(resume_from) if resume_from else None
+        else:  # the final stage, tested again: its training rows stay, its test rows go
+            resume_from, last = None, stage_dir / "last.ckpt"
+            resume_step = checkpoint_step(last) if last.is_file() else None
+        job = LogJob(stage_dir, run_dir, name, name, run_info)
+        loggers = build_loggers(cfg.get("logger"), job, resume_step)
+        for logger in loggers:
+            logger.log_hyperparams(config)
+        trainer_cfg = stage_trainer_config(cfg, stage_cfg)
         trainer = instantiate(
-            stage_trainer_config(cfg, stage_cfg),
+            trainer_cfg,
             default_root_dir=str(stage_dir),
             callbacks=build_callbacks(
-                cfg, name, stage_dir, stage_cfg.monitor, stage_cfg.get("mode", "min"), config
+                cfg,
+                name,
+                stage_dir,
+                stage_cfg.monitor,
+                stage_cfg.get("mode", "min"),
+                config,
+                summary=bool(trainer_cfg.get("enable_model_summary", True)),
             ),
-            logger=build_loggers(cfg.get("logger"), run_dir, name, run_info, config) or False,
+            logger=loggers or False,
             plugins=[AtomicCheckpointIO()],
         )
         if done is None:
             what = f"experiment={run_info['system']} data={cfg.data.name} stage {name}"
             fit_in_memory(cfg, what, module, trainer, datamodule)
-            resume_from = resumable_checkpoint(stage_dir)
-            trainer.fit(module, datamodule=datamodule, ckpt_path=resume_from)
+            with timer(name, "fit"):
+                trainer.fit(module, datamodule=datamodule, ckpt_path=resume_from)
+            precompute = getattr(module, "precompute_seconds", None)
+            if precompute is not None:
+                timer.phases.append((name, "  of which features", precompute))
             best[name] = stable_best(trainer.checkpoint_callback.best_model_path, stage_dir)
             if is_main:
                 write_json_atomic(stage_dir / STAGE_DONE_FILE, {"best_checkpoint": best[name]})
         if name != final:
-            finish_loggers(trainer)
+            finish_loggers(trainer.loggers)
 
-    results = trainer.test(module, datamodule=datamodule, ckpt_path=best[final])[0]
-    finish_loggers(trainer)
+    with timer(final, "test"):
+        results = trainer.test(module, datamodule=datamodule, ckpt_path=best[final])[0]
+    finish_loggers(trainer.loggers)
     metrics = {
         **run_info,
         "params/total": count_parameters(module, keras_style=True),
@@ -179,18 +220,43 @@ def train(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
     return metrics
 
 
+def locked_train(
+    cfg: DictConfig, run_dir: Path, timer: PhaseTimer, log_file: str
+) -> dict[str, Any]:
+    """`train` holding the run directory's lock; a start that fails before its first checkpoint
+    leaves no run folder behind. DDP's other ranks join the rank-0 process that holds the lock."""
+    if rank_zero_only.rank != 0:
+        return train(cfg, run_dir, timer)
+    with run_lock(run_dir):
+        try:
+            return train(cfg, run_dir, timer)
+        except Exception:
+            own = [".hydra", log_file, *cfg.stages, "wandb", LOCK_FILE]
+            if discard_failed_start(run_dir, Path(cfg.paths.output_dir), own):
+                log.info(f"Removed {run_dir}: the run failed before its first checkpoint")
+            raise
+
+
 @hydra_app("train")
 def main(cfg: DictConfig) -> None:
+    route_lightning_logs()
     hydra_cfg = HydraConfig.get()
     run_dir = Path(hydra_cfg.runtime.output_dir)
+    log_file = f"{hydra_cfg.job.name}.log"
+    timer = PhaseTimer()
     if hydra_cfg.mode == RunMode.MULTIRUN:
         # Let Hydra record a failure and go on with the other jobs (SweepReport lists them).
-        metrics = train(cfg, run_dir)
+        metrics = locked_train(cfg, run_dir, timer, log_file)
     else:
         with exit_on_user_error():
-            metrics = train(cfg, run_dir)
+            metrics = locked_train(cfg, run_dir, timer, log_file)
     if cfg.report and rank_zero_only.rank == 0:
         print_results(metrics, run_dir)
+        if timer.phases:
+            print("Timings:\n" + "\n".join(timer.lines()))
+        checkpoints = metrics.get("checkpoints") or {}
+        if checkpoints:
+            print("\n".join(next_steps(run_dir, checkpoints, list(cfg.stages)[-1])))
 
 
 if __name__ == "__main__":
