@@ -5,7 +5,7 @@ TORCH ?= torch==2.13.0
 PIP := $(VENV)/bin/pip
 BIN := $(VENV)/bin
 
-.PHONY: install train test test-slow lint format bench clean
+.PHONY: install train paper test test-slow lint format bench clean
 
 $(BIN)/activate:
 	$(PYTHON) -m venv $(VENV)
@@ -20,6 +20,10 @@ install: $(VENV)/.installed
 
 train: install
 	$(BIN)/mulvprl-train $(ARGS)
+
+# The paper's comparison (docs/RESULTS.md): 15 systems x 3 seeds + the Table 6 runs, resumable.
+paper: install
+	$(BIN)/mulvprl-paper $(ARGS)
 
 lint: install
 	$(BIN)/ruff check .

@@ -9,6 +9,7 @@ defaults:
   - logger: csv
   - callbacks: default
   - experiment: mulvprl
+  - protocol: null  # sim | paper: the paper protocol's budget (mulvprl-paper, docs/RESULTS.md)
   - launcher: null   # slurm | local_parallel (pip install "mulvprl[cluster]")
   - debug: null
 

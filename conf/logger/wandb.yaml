@@ -1,7 +1,7 @@
 # Weights & Biases: offline automatically when no credentials are found (sync later with
 # `wandb sync outputs/runs/.../wandb/offline-run-*`). Runs are grouped by system, tagged with the
-# dataset and seed, one job type per stage; the run id is kept in the stage folder so that a
-# resumed run continues the same W&B run.
+# dataset, the seed, `protocol=NAME` (mulvprl-paper) and `mirrored` where set; one job type per
+# stage; the run id is kept in the stage folder so that a resumed run continues the same W&B run.
 wandb:
   _target_: lightning.pytorch.loggers.WandbLogger
   _partial_: true

@@ -8,7 +8,8 @@ shared (MULVPRL_ROOT points there, so nothing is written into the checkout). Fir
 
 Changes to a command, each listed in the test's id or skip reason:
 - skipped: commands that need the user's dataset (`/path/to/...`, `/data/...`), a SLURM cluster,
-  a W&B account or network, `make` (the quickstart and this suite itself);
+  a W&B account or network, `make` (the quickstart and this suite itself), the paper protocol
+  (`make paper`, `mulvprl-paper` other than `--dry-run` and `--report-only`);
 - placeholders filled in: `RUN`, `CKPT`, `A.ckpt`, `B.ckpt`, `my_flight.mp4`;
 - `debug=smoke` appended to training commands that would train at full length (every
   `mulvprl-train` with overrides but no `debug=`), and `limits.max_time_s=20` to the flight sweep.
@@ -35,6 +36,10 @@ SKIPS = [
     (re.compile(r"^wandb "), "needs a W&B account and network"),
     (re.compile(r"^make train"), "the quickstart (minutes); README's debug=quick run stands in"),
     (re.compile(r"^make test"), "runs the test suite this test is part of"),
+    (
+        re.compile(r"^make paper|^mulvprl-paper (?!--dry-run|--report-only)"),
+        "the paper protocol (hours); tests/app/test_paper.py runs it at a tiny budget",
+    ),
 ]
 FOOTAGE = "outputs/datasets/sim/small-s0-64x48/testing/steer001/images"  # debug=quick's frames
 PLACEHOLDERS = {

@@ -11,7 +11,7 @@ import csv
 import netrc
 import os
 import uuid
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -141,6 +141,16 @@ def wandb_logger(factory: Any, entry: DictConfig, job: LogJob) -> Logger:
         job_type=job.job_type,
         tags=[str(info["data"]), f"seed={info['seed']}", *job.tags],
     )
+
+
+def run_tags(config: Mapping[str, Any]) -> tuple[str, ...]:
+    """W&B tags of a training run beyond dataset and seed: the paper protocol's name and
+    mirrored training data, where set, so that a W&B table filtered on them gives
+    docs/RESULTS.md's tables (mulvprl-paper)."""
+    tags = [f"protocol={config['protocol']}"] if config.get("protocol") else []
+    if (config.get("data") or {}).get("mirror_train"):
+        tags.append("mirrored")
+    return tuple(tags)
 
 
 def finish_loggers(loggers: Sequence[Logger]) -> None:

@@ -29,7 +29,7 @@ from mulvprl.apps.console import (
     next_steps,
     route_lightning_logs,
 )
-from mulvprl.apps.loggers import LogJob, build_loggers, finish_loggers
+from mulvprl.apps.loggers import LogJob, build_loggers, finish_loggers, run_tags
 from mulvprl.apps.report import print_results
 from mulvprl.apps.run_dir import (
     LOCK_FILE,
@@ -171,7 +171,7 @@ def train(cfg: DictConfig, run_dir: Path, timer: PhaseTimer | None = None) -> di
         else:  # the final stage, tested again: its training rows stay, its test rows go
             resume_from, last = None, stage_dir / "last.ckpt"
             resume_step = checkpoint_step(last) if last.is_file() else None
-        job = LogJob(stage_dir, run_dir, name, name, run_info)
+        job = LogJob(stage_dir, run_dir, name, name, run_info, tags=run_tags(config))
         loggers = build_loggers(cfg.get("logger"), job, resume_step)
         for logger in loggers:
             logger.log_hyperparams(config)

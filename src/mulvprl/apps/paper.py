@@ -1,0 +1,227 @@
+"""mulvprl-paper: the paper's comparison in one command (docs/RESULTS.md).
+
+Every system × every seed through one `mulvprl-train --multirun` with the protocol preset
+(conf/protocol/), then the Table 6 runs (mirrored training data), then per-frame test predictions
+of every finished run (mulvprl-eval's predictions.csv), then docs/RESULTS.md. Each phase skips
+what is done, so rerunning the command after an interruption continues where it stopped, in a
+later session if need be. Plain argparse: the words after the options are mulvprl-train
+overrides (`data=hdin data.root=...`, `launcher=slurm`, `trainer.max_steps=...`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+
+import torch
+from hydra import compose, initialize_config_module
+from omegaconf import OmegaConf
+
+from mulvprl.apps.eval import run_eval
+from mulvprl.apps.run_dir import write_json_atomic
+from mulvprl.compare import find_runs
+from mulvprl.compare.frames import predictions_file
+from mulvprl.compare.results import MIRROR_OVERRIDE, MIRROR_SYSTEMS, ProtocolInfo, write_results
+from mulvprl.conf import __file__ as conf_init
+from mulvprl.errors import MulvprlError, exit_on_user_error
+
+SYSTEMS = tuple(sorted(p.stem for p in (Path(conf_init).parent / "experiment").glob("*.yaml")))
+RECORD_FILE = "protocol.json"
+SCREEN = Path("bench") / "results" / "protocol.json"
+SYSTEMS_BENCH = Path("bench") / "results" / "systems.json"
+
+
+def parse_args(argv: list[str] | None = None) -> tuple[argparse.Namespace, list[str]]:
+    parser = argparse.ArgumentParser(
+        prog="mulvprl-paper",
+        description="Train every system × seed with the paper protocol, one job at a time, "
+        "resumably; evaluate them; write docs/RESULTS.md. Other words are mulvprl-train "
+        "overrides (e.g. data=hdin data.root=DIR launcher=slurm).",
+    )
+    parser.add_argument("--systems", nargs="+", default=list(SYSTEMS), metavar="NAME")
+    parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
+    parser.add_argument(
+        "--mirror-systems",
+        nargs="*",
+        default=list(MIRROR_SYSTEMS),
+        metavar="NAME",
+        help="Table 6: also trained with mirrored training data (default: %(default)s)",
+    )
+    parser.add_argument("--mirror-seeds", nargs="*", type=int, help="default: --seeds")
+    parser.add_argument(
+        "--protocol", help="conf/protocol preset (default: sim on data=sim, else paper)"
+    )
+    parser.add_argument(
+        "--threads",
+        type=int,
+        default=os.cpu_count() or 1,
+        help="CPU threads of each job (OMP_NUM_THREADS; default: all cores, one job at a time; "
+        "with launcher=... the launcher's own setting)",
+    )
+    parser.add_argument("--out", type=Path, help="protocol folder (default: outputs/paper/DATA)")
+    parser.add_argument(
+        "--results", type=Path, help="default: docs/RESULTS.md (data=sim), docs/RESULTS-DATA.md"
+    )
+    parser.add_argument("--bootstrap", type=int, default=2000, help="bootstrap replicates")
+    parser.add_argument("--report-only", action="store_true", help="no training: evaluate, write")
+    parser.add_argument("--dry-run", action="store_true", help="print the commands, run nothing")
+    return parser.parse_known_args(argv)
+
+
+def data_choice(overrides: list[str]) -> str:
+    """The `data=` choice among the overrides: sim unless one says otherwise."""
+    choices = [o.split("=", 1)[1] for o in overrides if o.startswith("data=")]
+    return choices[-1] if choices else "sim"
+
+
+def train_commands(args: argparse.Namespace, overrides: list[str], out: Path) -> list[list[str]]:
+    """The two multiruns: the main protocol, then the Table 6 systems with mirrored data. Seeds
+    vary slowest, so an interrupted protocol has every system at the first seeds."""
+    base = [sys.executable, "-m", "mulvprl.apps.train", "--multirun"]
+    common = [f"protocol={args.protocol}", f"hydra.sweep.dir={out / 'runs'}", "report=false"]
+    commands = [
+        [*base, _seeds(args.seeds), f"experiment={','.join(args.systems)}", *common, *overrides]
+    ]
+    mirror_seeds = args.seeds if args.mirror_seeds is None else args.mirror_seeds
+    if args.mirror_systems and mirror_seeds:
+        mirror = [_seeds(mirror_seeds), f"experiment={','.join(args.mirror_systems)}"]
+        commands.append([*base, *mirror, *common, *overrides, MIRROR_OVERRIDE])
+    return commands
+
+
+def _seeds(seeds: list[int]) -> str:
+    return "seed=" + ",".join(map(str, seeds))
+
+
+def run_training(command: list[str], threads: int | None) -> int:
+    """The multirun; with Hydra's basic launcher one job at a time, each with `threads` CPU
+    threads (None: left to the launcher, e.g. SLURM's cpus_per_task)."""
+    names = ("OMP_NUM_THREADS", "MKL_NUM_THREADS")
+    threads_env = {k: str(threads) for k in names} if threads is not None else {}
+    print("mulvprl-paper: " + " ".join(command[2:]), flush=True)
+    return subprocess.run(command, env={**os.environ, **threads_env}).returncode
+
+
+def evaluate_runs(runs_root: Path) -> list[Path]:
+    """predictions.csv of each finished run that lacks one: `mulvprl-eval` of the final stage's
+    tested checkpoint on the test split, in this process, without pictures."""
+    if not runs_root.is_dir():
+        return []
+    runs, _ = find_runs([runs_root])
+    written = []
+    for run in runs:
+        path = predictions_file(run)
+        if path is None or path.is_file():
+            continue
+        with initialize_config_module(version_base="1.3", config_module="mulvprl.conf"):
+            cfg = compose("eval", overrides=["pictures=false", "maps=[]"])
+        # Set after composing: a run folder's name holds '=' and ',' (Hydra override syntax).
+        OmegaConf.update(cfg, "ckpt", str(run.metrics["checkpoints"][run.stages[-1].name]))
+        OmegaConf.update(cfg, "out_dir", str(path.parent))
+        run_eval(cfg)
+        written.append(path)
+    return written
+
+
+def protocol_settings(protocol: str, overrides: list[str]) -> dict:
+    """Frame size, batch and step budget of the protocol as these overrides compose it."""
+    keep = [o for o in overrides if not o.startswith(("hydra.", "launcher="))]
+    with initialize_config_module(version_base="1.3", config_module="mulvprl.conf"):
+        cfg = compose("train", overrides=[f"protocol={protocol}", *keep])
+    data, trainer = cfg.data, cfg.trainer
+    return {
+        "width": data.width,
+        "height": data.height,
+        "batch_size": data.batch_size,
+        "max_steps": trainer.max_steps,
+    }
+
+
+def cpu_model() -> str:
+    try:
+        lines = subprocess.run(["lscpu"], capture_output=True, text=True).stdout.splitlines()
+    except OSError:
+        return "unknown CPU"
+    names = [line.split(":", 1)[1].strip() for line in lines if line.startswith("Model name")]
+    return names[0] if names else "unknown CPU"
+
+
+def read_json(path: Path) -> dict | None:
+    return json.loads(path.read_text()) if path.is_file() else None
+
+
+def run(argv: list[str] | None = None) -> None:
+    args, overrides = parse_args(argv)
+    unknown = [o for o in overrides if o.startswith("-")]
+    if unknown:
+        print(f"error: unknown option {unknown[0]} (see mulvprl-paper --help)", file=sys.stderr)
+        sys.exit(2)
+    data = data_choice(overrides)
+    args.protocol = args.protocol or ("sim" if data == "sim" else "paper")
+    out = (args.out or Path("outputs") / "paper" / data).resolve()
+    results = args.results or Path("docs") / (
+        "RESULTS.md" if data == "sim" else f"RESULTS-{data}.md"
+    )
+    commands = [] if args.report_only else train_commands(args, overrides, out)
+    if args.dry_run:
+        for command in commands:
+            print(" ".join(command[2:]))
+        return
+    command_line = " ".join(["mulvprl-paper", *(argv if argv is not None else sys.argv[1:])])
+    out.mkdir(parents=True, exist_ok=True)
+    record_path = out / RECORD_FILE
+    record = read_json(record_path) or {"sessions": []}
+    session = {"start": datetime.now(timezone.utc).isoformat(timespec="seconds"), "wall_s": 0.0}
+    session |= {"command": command_line, "cpu": cpu_model(), "threads": args.threads}
+    record["sessions"].append(session)
+    start = time.perf_counter()
+    failed = 0
+    with exit_on_user_error():
+        launcher = any(o.startswith("launcher=") for o in overrides)
+        for command in commands:
+            failed += run_training(command, None if launcher else args.threads) != 0
+            session["wall_s"] = time.perf_counter() - start
+            write_json_atomic(record_path, record)
+        torch.set_num_threads(args.threads)
+        evaluate_runs(out / "runs")
+        session["wall_s"] = time.perf_counter() - start
+        write_json_atomic(record_path, record)
+        info = ProtocolInfo(
+            command=command_line,
+            cpu=session["cpu"],
+            wall_s=sum(s["wall_s"] for s in record["sessions"]),
+            sessions=len(record["sessions"]),
+            threads=args.threads,
+            seeds=tuple(args.seeds),
+            protocol=args.protocol,
+            settings=protocol_settings(args.protocol, overrides),
+        )
+        text = write_results(
+            out / "runs",
+            results,
+            info,
+            screen=read_json(SCREEN),
+            systems_bench=read_json(SYSTEMS_BENCH),
+            n_boot=args.bootstrap,
+        )
+    print(f"mulvprl-paper: wrote {results} ({len(text.splitlines())} lines)")
+    if failed:
+        raise MulvprlError(f"{failed} training multirun(s) had failed jobs (listed above)")
+
+
+def main(argv: list[str] | None = None) -> None:
+    try:
+        run(argv)
+    except MulvprlError as error:
+        print(f"error: {error}", file=sys.stderr)
+        sys.exit(1)
+
+
+if __name__ == "__main__":
+    main()

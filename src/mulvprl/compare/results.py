@@ -1,0 +1,521 @@
+"""docs/RESULTS.md of the paper protocol: the analogues of the paper's Tables 2, 3, 4 and 6 from
+the protocol's run folders, MulVPRL − baseline differences with bootstrap intervals (seeds ×
+test frames) and Holm's correction, and the method: command, machine, wall time, budget."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from mulvprl.compare.aggregate import Group, aggregate
+from mulvprl.compare.budget import job_seconds, protocol_seconds
+from mulvprl.compare.frames import common_frames, frame_values, predictions_file
+from mulvprl.compare.runs import Run, find_runs
+from mulvprl.compare.stats import Difference, bootstrap_difference, holm, mean, rmse
+from mulvprl.compare.tables import format_stat
+
+MIRROR_OVERRIDE = "data.mirror_train=true"
+MIRROR_SYSTEMS = ("dronet_sl", "deepexplorer_sil", "deepexplorer_mulvprl", "mulvprl")
+REFERENCE = "mulvprl"
+FRAMES_HASH = "test/frames_hash"
+# The paper's tables, in its row order.
+TABLE2 = (
+    "dronet_sl",
+    "nvidia_cnn_sl",
+    "lstm3d_sl",
+    "aco_cl",
+    "vivit_cl",
+    "dronet_supcr",
+    "deepexplorer_sil",
+    "mulvprl",
+)
+TABLE3 = (
+    "mulvprl_enc",
+    "mulvprl_enc_gru",
+    "mulvprl_no_cls_proj_cls_mlp",
+    "mulvprl_no_cls_mlp",
+    "mulvprl_no_reg_proj_reg_mlp",
+    "mulvprl_no_reg_mlp",
+    "mulvprl",
+    "deepexplorer_sil",
+    "deepexplorer_mulvprl",
+)
+TABLE4 = ("dronet_sl", "mulvprl")
+# Issue 13: a system has learned something when its seed mean beats the trivial references.
+EVA_FLOOR = 0.2
+ACC_MARGIN = 0.1
+ALPHA = 0.05
+# Per-task comparison: metric key, per-frame metric, direction (-1: lower is better).
+TASKS = {"steer": ("test/steer_rmse", rmse, -1), "coll": ("test/coll_acc", mean, 1)}
+METRICS = (
+    "test/steer_rmse",
+    "test/steer_eva",
+    "test/steer_acc_0.05",
+    "test/steer_acc_0.1",
+    "test/steer_acc_0.2",
+    "test/coll_acc",
+    "test/coll_precision",
+    "test/coll_recall",
+    "test/coll_f1",
+    "test/steer_rmse_constant",
+    "test/coll_acc_majority",
+    "test/frames_steer",
+    "test/frames_coll",
+)
+
+
+@dataclass(frozen=True)
+class ProtocolInfo:
+    """How the results were made, for the method section."""
+
+    command: str
+    cpu: str
+    wall_s: float
+    sessions: int
+    threads: int
+    seeds: tuple[int, ...]
+    protocol: str
+    # The composed protocol's frame size, batch and step budget (max_steps -1: the epochs rule).
+    settings: Mapping[str, Any]
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """MulVPRL against one baseline on one task."""
+
+    baseline: str
+    task: str
+    difference: Difference
+    frames: int
+    scored: int  # distinct frames any of the runs scored (> frames when their sets differ)
+    p_holm: float = float("nan")
+
+
+def is_mirrored(run: Run) -> bool:
+    """A Table 6 run: its overrides set data.mirror_train (Hydra writes the value as `True`)."""
+    key, value = MIRROR_OVERRIDE.split("=")
+    return any(item.lower() == f"{key}={value}".lower() for item in run.variant.split(","))
+
+
+def learned(group: Group) -> str:
+    """`yes`, or what keeps the seed mean at its trivial reference (issue 13's thresholds)."""
+    stats = group.stats
+    problems = []
+    eva = stats.get("test/steer_eva")
+    if eva is not None and not eva.mean > EVA_FLOOR:
+        problems.append(f"EVA {eva.mean:.2f} ≤ {EVA_FLOOR}")
+    acc, majority = stats.get("test/coll_acc"), stats.get("test/coll_acc_majority")
+    if acc is not None and majority is not None and not acc.mean > majority.mean + ACC_MARGIN:
+        problems.append(f"coll acc {acc.mean:.3f} ≤ majority {majority.mean:.3f} + {ACC_MARGIN}")
+    return "yes" if not problems else "**no**: " + "; ".join(problems)
+
+
+def compare_to_reference(
+    groups: Mapping[str, Group], runs: Mapping[str, Sequence[Run]], n_boot: int, seed: int = 0
+) -> list[Comparison]:
+    """MulVPRL − each other system on every task both have, on their common test frames;
+    Holm's correction across all of these comparisons."""
+    if REFERENCE not in groups:
+        return []
+    values = {name: [_frame_values(r) for r in runs[name]] for name in groups}
+    found = []
+    for name in groups:
+        if name == REFERENCE or any(v is None for v in values[name] + values[REFERENCE]):
+            continue
+        for task, (_, metric, _) in TASKS.items():
+            ours = [v[task] for v in values[REFERENCE] if task in v]
+            theirs = [v[task] for v in values[name] if task in v]
+            if not ours or not theirs or len(ours) < len(values[REFERENCE]):
+                continue
+            a, b, scored = common_frames(ours, theirs)
+            if a.shape[1] == 0:
+                continue
+            difference = bootstrap_difference(a, b, metric, n_boot=n_boot, seed=seed)
+            found.append(Comparison(name, task, difference, a.shape[1], scored))
+    adjusted = holm([c.difference.p_value for c in found])
+    return [
+        Comparison(c.baseline, c.task, c.difference, c.frames, c.scored, float(p))
+        for c, p in zip(found, adjusted, strict=True)
+    ]
+
+
+def _frame_values(run: Run) -> dict | None:
+    path = predictions_file(run)
+    return frame_values(path) if path is not None and path.is_file() else None
+
+
+def write_results(
+    runs_root: Path,
+    out: Path,
+    info: ProtocolInfo,
+    screen: Mapping[str, Any] | None = None,
+    systems_bench: Mapping[str, Any] | None = None,
+    n_boot: int = 2000,
+) -> str:
+    """Render RESULTS.md from the runs under `runs_root` into `out`; the text."""
+    runs, _ = find_runs([runs_root]) if runs_root.is_dir() else ([], [])
+    text = render_results(runs, info, screen, systems_bench, n_boot)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(text, encoding="utf-8")
+    return text
+
+
+def render_results(
+    runs: Sequence[Run],
+    info: ProtocolInfo,
+    screen: Mapping[str, Any] | None,
+    systems_bench: Mapping[str, Any] | None,
+    n_boot: int,
+) -> str:
+    main_runs = [r for r in runs if not is_mirrored(r)]
+    main = _by_system(aggregate(main_runs, METRICS))
+    mirrored = _by_system(aggregate([r for r in runs if is_mirrored(r)], METRICS))
+    members = {name: [r for r in main_runs if r.path in g.paths] for name, g in main.items()}
+    comparisons = compare_to_reference(main, members, n_boot)
+    settings = info.settings
+    data = sorted({g.data for g in main.values()}) or ["?"]
+    lines = [
+        "# Results: the paper's comparison on " + ", ".join(data),
+        "",
+        f"Written by `{info.command}` (mulvprl-paper, conf/protocol/{info.protocol}.yaml); rerun "
+        "it to update. Every number below is the mean ± sample standard deviation (ddof = 1) "
+        "over the seeds of a system (n seeds), on the test split, with p ≥ 0.5 counted as a "
+        "collision. – = the system has no such output.",
+        "",
+        *_frames_note(main_runs),
+        "## Table 2 analogue: every system",
+        "",
+        "`learned` says whether the seed mean beats the trivial references (steering EVA > "
+        f"{EVA_FLOOR}; collision accuracy > majority class + {ACC_MARGIN}); a **no** means the "
+        "system did not get there within the budget.",
+        "",
+        *_table2(main),
+        "",
+        "## Table 3 analogue: MulVPRL and DeepExplorer variants",
+        "",
+        *_table3(main),
+        "",
+        "## Table 4 analogue: EVA and F1",
+        "",
+        *_table4(main),
+        "",
+        "## MulVPRL − baseline, 95 % bootstrap intervals, Holm-corrected",
+        "",
+        *_differences(comparisons, main, n_boot),
+        "",
+        "## Table 6 analogue: mirrored training data on and off",
+        "",
+        *_table6(main, mirrored, systems_bench),
+        "",
+        "## Where MulVPRL wins and where it loses",
+        "",
+        *_closing(comparisons, main),
+        "",
+        "## Method",
+        "",
+        *_method(info, settings, runs),
+        *_screen(screen, settings, info),
+        *_failed(runs),
+    ]
+    return "\n".join(lines).rstrip() + "\n"
+
+
+def _by_system(groups: list[Group]) -> dict[str, Group]:
+    """One group per system (the protocol has one setting per system); the largest wins."""
+    chosen: dict[str, Group] = {}
+    for g in groups:
+        if g.system not in chosen or g.n > chosen[g.system].n:
+            chosen[g.system] = g
+    return chosen
+
+
+def _ordered(groups: Mapping[str, Group], names: Sequence[str]) -> list[Group]:
+    """The named systems in the paper's order, then any others present by name."""
+    known = [groups[n] for n in names if n in groups]
+    return known + [groups[n] for n in sorted(groups) if n not in names]
+
+
+def _cell(group: Group, key: str, decimals: int = 3) -> str:
+    return format_stat(group.stats.get(key), group.n, decimals)
+
+
+def _frames(group: Group) -> str:
+    steer, coll = group.stats.get("test/frames_steer"), group.stats.get("test/frames_coll")
+    parts = [f"{s.mean:.0f}" if s else "–" for s in (steer, coll)]
+    return "/".join(parts) if steer or coll else "–"
+
+
+def _table2(main: Mapping[str, Group]) -> list[str]:
+    header = ["system", "n", "steer RMSE", "EVA", "acc₀.₀₅", "acc₀.₁", "acc₀.₂", "coll acc"]
+    header += ["F1", "RMSE (constant)", "acc (majority)", "test frames steer/coll", "learned"]
+    rows = [
+        [
+            g.system,
+            str(g.n),
+            *(
+                _cell(g, k)
+                for k in (
+                    "test/steer_rmse",
+                    "test/steer_eva",
+                    "test/steer_acc_0.05",
+                    "test/steer_acc_0.1",
+                    "test/steer_acc_0.2",
+                    "test/coll_acc",
+                    "test/coll_f1",
+                    "test/steer_rmse_constant",
+                    "test/coll_acc_majority",
+                )
+            ),
+            _frames(g),
+            learned(g),
+        ]
+        for g in _ordered(main, TABLE2)
+    ]
+    return markdown_table(header, rows) if rows else ["No finished run yet."]
+
+
+def _table3(main: Mapping[str, Group]) -> list[str]:
+    header = ["system", "n", "params", "trainable (last stage)", "steer RMSE", "EVA"]
+    header += ["coll acc", "F1", "learned"]
+    rows = [
+        [
+            g.system,
+            str(g.n),
+            _count(g.params),
+            _count(g.trainable),
+            *(_cell(g, k) for k in ("test/steer_rmse", "test/steer_eva", "test/coll_acc")),
+            _cell(g, "test/coll_f1"),
+            learned(g),
+        ]
+        for g in (main[n] for n in TABLE3 if n in main)
+    ]
+    return markdown_table(header, rows) if rows else ["No finished run of these systems yet."]
+
+
+def _count(values: tuple[int, ...]) -> str:
+    """An exact parameter count (the paper's style, 321,634); a range where seeds disagree."""
+    return "–" if not values else "–".join(f"{v:,}" for v in sorted({values[0], values[-1]}))
+
+
+def _table4(main: Mapping[str, Group]) -> list[str]:
+    header = ["system", "n", "EVA", "coll acc", "precision", "recall", "F1"]
+    keys = ("test/steer_eva", "test/coll_acc", "test/coll_precision", "test/coll_recall")
+    rows = [
+        [g.system, str(g.n), *(_cell(g, k) for k in keys), _cell(g, "test/coll_f1")]
+        for g in (main[n] for n in TABLE4 if n in main)
+    ]
+    return markdown_table(header, rows) if rows else ["No finished run of these systems yet."]
+
+
+def _differences(
+    comparisons: Sequence[Comparison], main: Mapping[str, Group], n_boot: int
+) -> list[str]:
+    lines = [
+        "Per baseline and task: MulVPRL's seed-mean metric minus the baseline's (steering RMSE: "
+        "negative = MulVPRL better; collision accuracy: positive = MulVPRL better), on the test "
+        f"frames both scored. Interval: percentile bootstrap, {n_boot} replicates, each drawing "
+        "the test frames once for both systems (a paired design) and each system's seeds with "
+        "replacement (seeds of two systems are independent). p: two-sided bootstrap p-value of "
+        "no difference; p (Holm): adjusted over all the comparisons of this table (family-wise "
+        f"α = {ALPHA}). The intervals themselves are per comparison (not adjusted).",
+        "",
+    ]
+    if not comparisons:
+        missing = REFERENCE not in main
+        why = "no finished MulVPRL run" if missing else "no per-frame predictions to compare"
+        return [*lines, f"None yet ({why})."]
+    header = ["baseline", "metric", "MulVPRL", "baseline value", "difference", "95 % interval"]
+    header += ["p", "p (Holm)", "verdict", "frames"]
+    rows = []
+    for c in comparisons:
+        key, _, direction = TASKS[c.task]
+        d = c.difference
+        frames = str(c.frames) if c.frames == c.scored else f"{c.frames} of {c.scored}"
+        rows.append(
+            [
+                c.baseline,
+                "steer RMSE" if c.task == "steer" else "coll acc",
+                _cell(main[REFERENCE], key),
+                _cell(main[c.baseline], key),
+                f"{d.estimate:+.4f}",
+                f"[{d.low:+.4f}, {d.high:+.4f}]",
+                f"{d.p_value:.4f}",
+                f"{c.p_holm:.4f}",
+                _verdict(c, direction),
+                frames,
+            ]
+        )
+    return [*lines, *markdown_table(header, rows)]
+
+
+def _verdict(c: Comparison, direction: int) -> str:
+    if not c.p_holm < ALPHA:
+        return "no significant difference"
+    return "MulVPRL better" if direction * c.difference.estimate > 0 else "MulVPRL worse"
+
+
+def _table6(
+    main: Mapping[str, Group], mirrored: Mapping[str, Group], bench: Mapping[str, Any] | None
+) -> list[str]:
+    speed = {r["system"]: r for r in (bench or {}).get("rows", [])}
+    size = (bench or {}).get("input", ["?", "?"])
+    header = ["system", "mirroring", "n", "steer RMSE", "EVA", "coll acc", "model bytes (fp32)"]
+    header += ["frames/s"]
+    rows = []
+    for name in MIRROR_SYSTEMS:
+        bench_row = speed.get(name)
+        fps = "–"
+        model_bytes = "–"
+        if bench_row:
+            key = "streaming_fps" if bench_row.get("streams") else "reencode_fps"
+            fps = f"{bench_row[key]:.1f}"
+            model_bytes = f"{bench_row['fp32_bytes']:,}"
+        for label, groups in (("off", main), ("on", mirrored)):
+            g = groups.get(name)
+            keys = ("test/steer_rmse", "test/steer_eva", "test/coll_acc")
+            cells = [_cell(g, k) for k in keys] if g else ["not run", "–", "–"]
+            rows.append([name, label, str(g.n if g else 0), *cells, model_bytes, fps])
+    note = (
+        f"Model bytes and frames/s: bench/bench_systems.py (bench/results/systems.json), fp32 "
+        f"PyTorch on one thread at {size[1]}×{size[0]} with random weights, streaming policy "
+        "where the system streams; the size and speed do not depend on the weights."
+    )
+    return [*markdown_table(header, rows), "", note if bench else "No streaming benchmark found."]
+
+
+def _closing(comparisons: Sequence[Comparison], main: Mapping[str, Group]) -> list[str]:
+    if not comparisons:
+        return ["Not enough finished runs to say yet."]
+    lines = []
+    for verdict in ("MulVPRL better", "MulVPRL worse", "no significant difference"):
+        hits = [
+            f"{c.baseline} ({'RMSE' if c.task == 'steer' else 'coll acc'})"
+            for c in comparisons
+            if _verdict(c, TASKS[c.task][2]) == verdict
+        ]
+        lines.append(f"- {verdict} (Holm, α = {ALPHA}): " + (", ".join(hits) or "none"))
+    stuck = [g.system for g in main.values() if learned(g) != "yes"]
+    lines.append(
+        "- At or below the trivial reference within the budget: " + (", ".join(stuck) or "none")
+    )
+    return lines
+
+
+def _method(info: ProtocolInfo, settings: Mapping[str, Any], runs: Sequence[Run]) -> list[str]:
+    finished = sum(r.metrics is not None for r in runs)
+    hours = info.wall_s / 3600
+    steps = settings.get("max_steps")
+    budget = (
+        f"{steps} optimiser steps in every stage of every system"
+        if isinstance(steps, int) and steps > 0
+        else "the paper's epochs per system and stage (Table 1, conf/hparams)"
+    )
+    return [
+        f"- Command: `{info.command}`; `{finished}` finished runs, seeds "
+        f"{', '.join(map(str, info.seeds))}.",
+        f"- Budget: {budget}; frames {settings.get('width')}×{settings.get('height')}, batch "
+        f"{settings.get('batch_size')}; one job at a time, {info.threads} threads each "
+        "(OMP_NUM_THREADS). The two-stage systems' heads train the same number of steps on "
+        "cached frozen features. Tables 2–4 train without mirroring; Table 6's `on` rows add "
+        f"`{MIRROR_OVERRIDE}`.",
+        f"- Machine: {info.cpu}. Wall time: {info.wall_s:.0f} s ({hours:.2f} h) over "
+        f"{info.sessions} session(s) of the command (training, prediction pass, this file).",
+        "- Flights of these checkpoints in the simulator: docs/flight.md (Table 7 analogue).",
+        "- Per-run W&B logs (`logger=many` is the protocol's; offline without credentials): "
+        "grouped per system, tagged with the dataset, `seed=N` and `protocol=NAME`; "
+        "`wandb sync outputs/paper/<data>/runs/*/*/*/wandb/offline-run-*` uploads them, and a "
+        "W&B table grouped by system and filtered on the `protocol` tag and the final stage's "
+        "job type gives Table 2.",
+        "",
+    ]
+
+
+def _screen(
+    screen: Mapping[str, Any] | None, settings: Mapping[str, Any], info: ProtocolInfo
+) -> list[str]:
+    steps = settings.get("max_steps")
+    if not screen or not isinstance(steps, int) or steps <= 0:
+        return []
+    rows = screen["rows"]
+    overhead = float(screen.get("overhead_s", 0.0))
+    header = ["system", "stages", "s / step", "s / eval batch", "train/val/test batches"]
+    header += [f"est. s per run at {steps} steps"]
+    table = [
+        [
+            r["system"],
+            str(len(r["stages"])),
+            f"{r['train_step_s']:.3f}",
+            f"{r['eval_batch_s']:.3f}",
+            f"{r['train_batches']}/{r['val_batches']}/{r['test_batches']}",
+            f"{job_seconds(r, steps, overhead):.0f}",
+        ]
+        for r in rows
+    ]
+    total = protocol_seconds(
+        rows, steps, len(info.seeds), MIRROR_SYSTEMS, len(info.seeds), overhead
+    )
+    return [
+        "### Throughput screen and budget",
+        "",
+        f"`{screen['command']}` on {screen['cpu']}, {screen['threads']} threads, median of "
+        f"{screen['steps']} steps after {screen['warmup']} warm-up steps "
+        "(bench/results/protocol.json). The estimate adds a validation pass per epoch, the "
+        "test and prediction passes, the two-stage systems' feature pass and "
+        f"{overhead:.0f} s of start-up per run (compare/budget.py).",
+        "",
+        *markdown_table(header, table),
+        "",
+        f"Estimated protocol time at {steps} steps ({len(info.seeds)} seeds, Table 6 runs "
+        f"included): {total:.0f} s = {total / 3600:.2f} h.",
+        "",
+    ]
+
+
+def _failed(runs: Sequence[Run]) -> list[str]:
+    failed = [r for r in runs if r.metrics is None]
+    if not failed:
+        return []
+    rows = [
+        [str(r.path), r.system, "–" if r.seed is None else str(r.seed), r.describe_problem()]
+        for r in failed
+    ]
+    return [
+        f"## Runs without results ({len(failed)})",
+        "",
+        "Rerunning the command resumes them.",
+        "",
+        *markdown_table(["path", "system", "seed", "problem and progress"], rows),
+    ]
+
+
+def _frames_note(runs: Sequence[Run]) -> list[str]:
+    """Warn when the runs were not all scored on one recorded set of test frames."""
+    hashes: dict[str, set[str]] = {}
+    for run in runs:
+        if run.metrics is not None:
+            value = run.metrics.get(FRAMES_HASH)
+            key = value if isinstance(value, str) and value else "unrecorded"
+            hashes.setdefault(key, set()).add(run.system)
+    if len(hashes) <= 1 and "unrecorded" not in hashes:
+        return []
+    sets = "; ".join(
+        f"{h if h == 'unrecorded' else h[:8]}: {', '.join(sorted(n))}"
+        for h, n in sorted(hashes.items())
+    )
+    return [
+        "> **Warning:** the runs were not all scored on one recorded set of test frames "
+        f"(`{FRAMES_HASH}`; {sets}). Each MulVPRL − baseline comparison below uses the frames "
+        "both systems scored.",
+        "",
+    ]
+
+
+def markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
+    def line(cells: Sequence[str]) -> str:
+        return "| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |"
+
+    text = ("mirroring", "verdict", "learned", "system", "problem and progress")
+    align = ["---" if i == 0 or h in text else "--:" for i, h in enumerate(header)]
+    return [line(header), "|" + "|".join(align) + "|", *(line(r) for r in rows)]

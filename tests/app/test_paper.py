@@ -1,0 +1,112 @@
+"""mulvprl-paper: the commands it runs, and the whole protocol end to end at a tiny budget."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from shared import TINY_SIZE
+
+from mulvprl.apps.loggers import run_tags
+from mulvprl.apps.paper import SYSTEMS, data_choice, parse_args, train_commands
+from mulvprl.compare import load_run
+from mulvprl.compare.frames import predictions_file
+
+
+def commands(*argv: str) -> list[list[str]]:
+    args, overrides = parse_args(list(argv))
+    args.protocol = args.protocol or "sim"
+    return [c[2:] for c in train_commands(args, overrides, Path("/out"))]
+
+
+def test_every_system_and_seed_in_one_multirun_then_the_table6_runs() -> None:
+    main, mirror = commands("trainer.max_steps=50")
+    assert len(SYSTEMS) == 15
+    assert main[:4] == [
+        "mulvprl.apps.train",
+        "--multirun",
+        "seed=0,1,2",
+        "experiment=" + ",".join(SYSTEMS),
+    ]
+    assert "protocol=sim" in main and "hydra.sweep.dir=/out/runs" in main
+    assert main[-1] == "trainer.max_steps=50"
+    assert mirror[2:4] == [
+        "seed=0,1,2",
+        "experiment=dronet_sl,deepexplorer_sil,deepexplorer_mulvprl,mulvprl",
+    ]
+    assert mirror[-2:] == ["trainer.max_steps=50", "data.mirror_train=true"]
+
+
+def test_seeds_systems_and_no_table6_runs() -> None:
+    (main,) = commands("--seeds", "4", "5", "--systems", "mulvprl", "--mirror-systems")
+    assert main[2:4] == ["seed=4,5", "experiment=mulvprl"]
+
+
+def test_real_data_on_a_cluster_passes_data_and_launcher_through() -> None:
+    args, overrides = parse_args(["data=hdin", "data.root=/d", "launcher=slurm"])
+    assert data_choice(overrides) == "hdin"
+    args.protocol = "paper"
+    main, _ = (c[2:] for c in train_commands(args, overrides, Path("/out")))
+    assert "protocol=paper" in main and main[-3:] == ["data=hdin", "data.root=/d", "launcher=slurm"]
+
+
+def test_wandb_tags_name_the_protocol_and_mirroring() -> None:
+    config = {"protocol": "sim", "data": {"mirror_train": True}}
+    assert run_tags(config) == ("protocol=sim", "mirrored")
+    assert run_tags({"data": {"mirror_train": False}}) == ()
+
+
+def paper(tmp_path: Path, root: Path) -> subprocess.CompletedProcess:
+    command = [
+        sys.executable, "-m", "mulvprl.apps.paper",
+        "--systems", "dronet_sl", "mulvprl", "--seeds", "0", "1",
+        "--mirror-systems", "mulvprl", "--mirror-seeds", "0",
+        "--threads", "1", "--bootstrap", "200",
+        "--out", str(tmp_path / "paper"), "--results", str(tmp_path / "RESULTS.md"),
+        f"data.root={root}", "data.simulate=null", "data.batch_size=8",
+        f"data.width={TINY_SIZE[0]}", f"data.height={TINY_SIZE[1]}",
+        "trainer.max_steps=2", "logger=csv", "~callbacks.progress_bar", "trainer.accelerator=cpu",
+    ]  # fmt: skip
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    return subprocess.run(command, capture_output=True, text=True, env=env, timeout=900)
+
+
+@pytest.mark.slow
+def test_protocol_end_to_end_at_a_tiny_budget_and_resumes(
+    tiny_sim_root: Path, tmp_path: Path
+) -> None:
+    first = paper(tmp_path, tiny_sim_root)
+    assert first.returncode == 0, first.stderr[-3000:]
+    runs = sorted((tmp_path / "paper" / "runs").glob("*/sim/*/metrics.json"))
+    assert len(runs) == 5  # 2 systems × 2 seeds + 1 mirrored run
+    predictions = [predictions_file(load_run(p.parent)) for p in runs]
+    assert all(p.is_file() and p.parts[-4] == "eval" for p in predictions)
+    for path in runs:
+        metrics = json.loads(path.read_text())
+        config = (path.parent / ".hydra" / "config.yaml").read_text()
+        assert "protocol: sim" in config and "max_steps: 2" in config
+        assert metrics["system"] in ("dronet_sl", "mulvprl")
+    text = (tmp_path / "RESULTS.md").read_text()
+    for title in ("Table 2 analogue", "Table 3 analogue", "Table 4 analogue", "MulVPRL − baseline",
+                  "Table 6 analogue", "Where MulVPRL wins", "Method"):  # fmt: skip
+        assert f"## {title}" in text
+    table2 = text.split("## Table 2")[1].split("## Table 3")[0]
+    assert "| dronet_sl | 2 |" in table2 and "| mulvprl | 2 |" in table2
+    differences = text.split("## MulVPRL − baseline")[1].split("## Table 6")[0]
+    assert "| dronet_sl | steer RMSE |" in differences and "| dronet_sl | coll acc |" in differences
+    assert "| mulvprl | on | 1 |" in text
+    assert "2 optimiser steps in every stage" in text and "64×48" in text
+
+    stamps = {p: p.stat().st_mtime_ns for p in runs}
+    again = paper(tmp_path, tiny_sim_root)
+    assert again.returncode == 0, again.stderr[-3000:]
+    assert {p: p.stat().st_mtime_ns for p in runs} == stamps  # finished jobs are skipped
+    record = json.loads((tmp_path / "paper" / "protocol.json").read_text())
+    assert (
+        len(record["sessions"]) == 2
+        and "over 2 session(s)" in (tmp_path / "RESULTS.md").read_text()
+    )
