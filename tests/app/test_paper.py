@@ -69,9 +69,9 @@ def paper(tmp_path: Path, root: Path) -> subprocess.CompletedProcess:
         "--out", str(tmp_path / "paper"), "--results", str(tmp_path / "RESULTS.md"),
         f"data.root={root}", "data.simulate=null", "data.batch_size=8",
         f"data.width={TINY_SIZE[0]}", f"data.height={TINY_SIZE[1]}",
-        "trainer.max_steps=2", "logger=csv", "~callbacks.progress_bar", "trainer.accelerator=cpu",
+        "trainer.max_steps=2", "~callbacks.progress_bar", "trainer.accelerator=cpu",
     ]  # fmt: skip
-    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "WANDB_MODE": "offline", "WANDB_SILENT": "true"}
     return subprocess.run(command, capture_output=True, text=True, env=env, timeout=900)
 
 
@@ -90,6 +90,10 @@ def test_protocol_end_to_end_at_a_tiny_budget_and_resumes(
         config = (path.parent / ".hydra" / "config.yaml").read_text()
         assert "protocol: sim" in config and "max_steps: 2" in config
         assert metrics["system"] in ("dronet_sl", "mulvprl")
+    # The protocol logs to W&B (offline here), its runs tagged with the protocol
+    (mirrored,) = (tmp_path / "paper" / "runs" / "mulvprl" / "sim").glob("*mirror_train=True*")
+    logged = b"".join(p.read_bytes() for p in mirrored.glob("wandb/offline-run-*/run-*.wandb"))
+    assert b"protocol=sim" in logged and b"mirrored" in logged
     text = (tmp_path / "RESULTS.md").read_text()
     for title in ("Table 2 analogue", "Table 3 analogue", "Table 4 analogue", "MulVPRL − baseline",
                   "Table 6 analogue", "Where MulVPRL wins", "Method"):  # fmt: skip
