@@ -19,6 +19,7 @@ import json
 import os
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -34,6 +35,21 @@ def peak_kib() -> int:
     return 0
 
 
+def guard(max_gb: float) -> None:
+    """Exit at once if this process grows past `max_gb` (a wrong estimate must not take the
+    shared machine down)."""
+
+    def watch() -> None:
+        while True:
+            for line in Path("/proc/self/status").read_text().splitlines():
+                if line.startswith("VmRSS:") and int(line.split()[1]) > max_gb * 2**20:
+                    print(json.dumps({"error": f"stopped above {max_gb} GiB"}), flush=True)
+                    os._exit(3)
+            time.sleep(0.05)
+
+    threading.Thread(target=watch, daemon=True).start()
+
+
 def measure(system: str, data: str, steps: int, max_gb: float, overrides: list[str]) -> dict:
     """In this process: plan and take `steps` training steps of the system's first stage."""
     import torch
@@ -41,7 +57,7 @@ def measure(system: str, data: str, steps: int, max_gb: float, overrides: list[s
     from hydra.utils import instantiate
 
     import mulvprl.apps  # noqa: F401  (registers the config resolvers)
-    from mulvprl.allocator import keep_freed_memory
+    from mulvprl.allocator import keep_freed_memory, return_freed_memory
     from mulvprl.memory import MemoryBudgetError, estimate, plan_checkpointing, probe_batch
 
     with initialize_config_module(version_base="1.3", config_module="mulvprl.conf"):
@@ -71,9 +87,12 @@ def measure(system: str, data: str, steps: int, max_gb: float, overrides: list[s
     except MemoryBudgetError as error:
         return row | {"error": str(error)}
     row["checkpointing"] = on
+    if on and cfg.keep_freed_memory:
+        return_freed_memory()  # as mulvprl-train does
     row["estimate_gib"] = estimated.total(on) / GIB
     if row["estimate_gib"] > max_gb:
         return row | {"skipped": f"estimate above {max_gb} GiB"}
+    guard(max_gb)
     optimizer = module.configure_optimizers()["optimizer"]
     module.train()
     seconds = []

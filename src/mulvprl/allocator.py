@@ -22,12 +22,8 @@ _M_TRIM_THRESHOLD, _M_TOP_PAD, _M_MMAP_MAX = -1, -2, -4
 
 def keep_freed_memory() -> bool:
     """Tell glibc's malloc to reuse freed memory; False (and nothing changed) elsewhere."""
-    if not sys.platform.startswith("linux"):
-        return False
-    try:
-        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
-        libc.gnu_get_libc_version  # noqa: B018  (AttributeError on musl and other C libraries)
-    except (OSError, AttributeError):
+    libc = _glibc()
+    if libc is None:
         return False
     ok = (
         libc.mallopt(_M_MMAP_MAX, 0)
@@ -37,3 +33,32 @@ def keep_freed_memory() -> bool:
     if not ok:
         log.warning("mallopt refused a setting; freed memory may still return to the OS")
     return bool(ok)
+
+
+def return_freed_memory() -> bool:
+    """Undo `keep_freed_memory` (glibc's defaults) and hand the freed memory back now.
+
+    For activation checkpointing: its recomputations allocate and free in an order that
+    fragments a heap without mmap, which then grew to twice the step's live memory
+    (docs/BENCHMARKS.md §8)."""
+    libc = _glibc()
+    if libc is None:
+        return False
+    ok = (
+        libc.mallopt(_M_MMAP_MAX, 65536)
+        and libc.mallopt(_M_TRIM_THRESHOLD, 128 * 1024)
+        and libc.mallopt(_M_TOP_PAD, 0)
+    )
+    libc.malloc_trim(0)
+    return bool(ok)
+
+
+def _glibc() -> ctypes.CDLL | None:
+    if not sys.platform.startswith("linux"):
+        return None
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
+        libc.gnu_get_libc_version  # noqa: B018  (AttributeError on musl and other C libraries)
+    except (OSError, AttributeError):
+        return None
+    return libc

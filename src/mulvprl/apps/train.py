@@ -21,7 +21,7 @@ from lightning.pytorch.accelerators import CPUAccelerator
 from lightning.pytorch.utilities import rank_zero_only
 from omegaconf import DictConfig, OmegaConf, open_dict
 
-from mulvprl.allocator import keep_freed_memory
+from mulvprl.allocator import keep_freed_memory, return_freed_memory
 from mulvprl.apps.cli import hydra_app
 from mulvprl.apps.console import (
     PhaseTimer,
@@ -112,6 +112,8 @@ def fit_in_memory(
     )
     budget = cfg.memory.budget_gb / max(1, trainer.num_devices)
     on = plan_checkpointing(module, estimated, budget, cfg.memory.checkpointing, what)
+    if on and cfg.get("keep_freed_memory", False):
+        return_freed_memory()  # a heap without mmap fragments under recomputation
     log.info(
         f"{what}: estimated peak memory {estimated.total(on) / GIB:.1f} GiB"
         + (f" with activation checkpointing ({estimated.total() / GIB:.1f} without)" if on else "")
