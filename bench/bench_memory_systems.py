@@ -117,7 +117,7 @@ def run_one(system: str, data: str, args: argparse.Namespace) -> dict:
     if out.returncode != 0 or not lines:
         tail = out.stderr.strip().splitlines()[-1:] or ["no output"]
         return {"system": system, "data": data, "error": f"exit {out.returncode}: {tail[0]}"}
-    return json.loads(lines[-1])
+    return {"system": system, "data": data} | json.loads(lines[-1])
 
 
 def table(rows: list[dict]) -> str:
