@@ -85,7 +85,7 @@ def main() -> None:
                 "frames",
                 ["steer", "coll_prob"],
             )
-            encoder, head = streaming_graphs(module)
+            encoder, head = streaming_graphs(module, x)
             enc = export_graph(encoder, x[0, :1], Path(tmp) / "e.onnx", "onnx", "frame", ["e"])
             emb = torch.from_numpy(
                 np.repeat(torch_outputs(encoder, x[0, :1].numpy())[0][None], 4, 1)

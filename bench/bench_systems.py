@@ -55,7 +55,7 @@ def measure(name: str, frames: np.ndarray, seconds: float) -> dict:
             "frames": cfg.data.history + 1,
             "parameters": params,
             "fp32_bytes": 4 * params,
-            "streams": streaming.parts is not None,
+            "streams": streaming.streaming,
             "streaming_fps": policy_fps(streaming, frames, seconds),
             "reencode_fps": policy_fps(window, frames, seconds),
         }

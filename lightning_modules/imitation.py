@@ -6,7 +6,7 @@ import torch
 
 from mulvprl.lightning_modules.base import OptimizerFactory, PolicyStage
 from mulvprl.losses import DeepExplorerLoss
-from mulvprl.models import DeepExplorerNet
+from mulvprl.models import DeepExplorerNet, StreamParts
 from mulvprl.tasks import STEER
 
 
@@ -33,6 +33,10 @@ class ImitationStage(PolicyStage):
     def forward(self, frames: torch.Tensor) -> dict[str, torch.Tensor]:
         """Steering value for each sequence of observed frames."""
         return {"steer": self.network(frames)["steer"]}
+
+    def stream_parts(self) -> StreamParts:
+        """The network's parts, keeping its steering output as `forward` does."""
+        return self.network.stream_parts().then(lambda out: {"steer": out["steer"]})
 
     def training_loss(self, batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
         """The imitation loss and its parts ({"loss", "mse", "feature"}) for one batch."""

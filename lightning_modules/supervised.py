@@ -15,7 +15,7 @@ from mulvprl.errors import CheckpointError, MulvprlError
 from mulvprl.lightning_modules.base import OptimizerFactory, PolicyStage
 from mulvprl.lightning_modules.feature_cache import FeatureCache
 from mulvprl.losses import MulSLLoss
-from mulvprl.models import TaskHeads
+from mulvprl.models import StreamParts, TaskHeads, stream_parts_of
 from mulvprl.precision import at_least_float32
 
 HEAD_INPUTS = ("output", "state")
@@ -110,6 +110,15 @@ class SupervisedStage(PolicyStage):
     def forward(self, frames: torch.Tensor) -> dict[str, torch.Tensor]:
         """Steering value and collision logit for each sequence of observed frames."""
         return self.run_heads(self.backbone_features(frames))
+
+    def stream_parts(self) -> StreamParts | None:
+        """The backbone's parts (of its `state` for a probe), then the heads; None when the
+        backbone cannot stream."""
+        if self.head_input == "state":
+            parts = self.backbone.state_stream_parts()
+        else:
+            parts = stream_parts_of(self.backbone)
+        return None if parts is None else parts.then(self.run_heads)
 
     def backbone_features(self, frames: torch.Tensor) -> torch.Tensor | dict[str, torch.Tensor]:
         """What the heads read: the backbone's output or its `state`."""

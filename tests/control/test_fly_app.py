@@ -11,7 +11,8 @@ from hydra import compose, initialize_config_module
 from omegaconf import DictConfig
 from trained import train_tiny
 
-from mulvprl.apps.fly import TABLE_METRICS, fly_label, load_policy, run_flight
+from mulvprl.apps.checkpoints import load_policy
+from mulvprl.apps.fly import TABLE_METRICS, fly_label, run_flight
 from mulvprl.compare import build_comparison, find_runs
 from mulvprl.errors import MulvprlError
 

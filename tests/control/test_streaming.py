@@ -1,6 +1,9 @@
-"""Streaming inference equals re-encoding the whole window, for every wiring of the systems."""
+"""Streaming inference equals re-encoding the whole window, for every wiring of the systems, and
+a batch of streams stepped together equals each stream stepped alone."""
 
 from __future__ import annotations
+
+import logging
 
 import numpy as np
 import pytest
@@ -8,11 +11,13 @@ import torch
 from tiny_systems import (
     SIZE,
     Doubled,
+    Opaque,
     conv3d_lstm_net,
     deepexplorer_net,
     dronet_net,
     dronet_stage,
     mulvprl_stage,
+    sequential_net,
 )
 
 from mulvprl.control import CombinedPolicy, StreamingPolicy, policy_from_trained
@@ -47,6 +52,7 @@ def reference_windows(
         (dronet_net, 0, 1, True),
         (dronet_stage, 2, 1, True),
         (deepexplorer_net, 9, 1, True),
+        (sequential_net, 2, 2, True),
         (conv3d_lstm_net, 3, 1, False),
         (Doubled, 3, 2, False),
     ],
@@ -111,3 +117,78 @@ def test_a_collision_only_system_serves_as_the_collision_policy() -> None:
         got = combined(frame)
         assert got.steer == pytest.approx(alone_steer(frame).steer)
         assert got.coll_prob == pytest.approx(alone_coll(frame).coll_prob)
+
+
+@pytest.mark.parametrize("warmup", ["zeros", "repeat"])
+@pytest.mark.parametrize(
+    ("build", "history", "step"),
+    [
+        (mulvprl_stage, 3, 2),
+        (deepexplorer_net, 9, 1),
+        (dronet_stage, 2, 1),
+        (conv3d_lstm_net, 3, 1),
+    ],
+)
+def test_a_batch_of_streams_equals_each_stream_alone(build, history: int, step: int, warmup: str):
+    """S streams in one call per step: stream 1 is reset midway, stream 2 skips some steps."""
+    module = build()
+    s, n = 3, history * step + 6
+    batch = StreamingPolicy(module, SIZE, history=history, step=step, warmup=warmup, streams=s)
+    alone = [
+        StreamingPolicy(module, SIZE, history=history, step=step, warmup=warmup) for _ in "abc"
+    ]
+    videos = [frames(n, seed=10 + i) for i in range(s)]
+    for t in range(n):
+        if t == 4:
+            batch.reset([1])
+            alone[1].reset()
+        active = [i for i in range(s) if not (i == 2 and t % 3 == 1)]
+        got = batch.step([videos[i][t] for i in active], active)
+        for i, pred in zip(active, got, strict=True):
+            ref = alone[i](videos[i][t])
+            assert pred.steer == pytest.approx(ref.steer, abs=1e-5)
+            if ref.coll_prob is None:
+                assert pred.coll_prob is None
+            else:
+                assert pred.coll_prob == pytest.approx(ref.coll_prob, abs=1e-5)
+    assert batch.frames_seen.tolist() == [n, n - 4, n - len(range(1, n, 3))]
+
+
+def test_batched_steps_are_checked() -> None:
+    batch = StreamingPolicy(mulvprl_stage(), SIZE, streams=2)
+    two = list(frames(2))
+    with pytest.raises(MulvprlError, match="one per stream"):
+        batch.step(two[:1])
+    with pytest.raises(MulvprlError, match="given twice"):
+        batch.step(two, [1, 1])
+    with pytest.raises(MulvprlError, match="indices in"):
+        batch.step(two[:1], [2])
+    with pytest.raises(MulvprlError, match="step"):
+        batch(two[0])
+    combined = CombinedPolicy(
+        StreamingPolicy(mulvprl_stage(tasks=("steer",)), SIZE, streams=2),
+        StreamingPolicy(mulvprl_stage(), SIZE, streams=2),
+    )
+    alone = StreamingPolicy(mulvprl_stage(), SIZE)
+    first = combined.step(two[::-1])[1]
+    assert first.coll_prob == pytest.approx(alone(two[0]).coll_prob, abs=1e-5)
+
+
+def test_a_module_that_cannot_stream_says_so_and_is_logged(caplog) -> None:
+    with caplog.at_level(logging.INFO, logger="mulvprl"):
+        policy = StreamingPolicy(conv3d_lstm_net(), SIZE, history=3, step=1)
+    assert not policy.streaming
+    assert "SupervisedNet has no per-frame encoder" in caplog.text
+    assert "defines no stream_parts" not in caplog.text
+
+
+def test_an_unknown_module_falls_back_to_reencoding_with_a_logged_message(caplog) -> None:
+    module = Opaque()
+    with caplog.at_level(logging.INFO, logger="mulvprl"):
+        policy = StreamingPolicy(module, SIZE, history=2, step=2)
+    assert not policy.streaming
+    assert "Opaque defines no stream_parts()" in caplog.text
+    video = frames(7)
+    expected = reference_windows(module, video, 2, 2, "zeros")
+    for frame, ref in zip(video, expected, strict=True):
+        assert policy(frame).steer == pytest.approx(float(ref["steer"][0]), abs=1e-6)

@@ -91,6 +91,21 @@ class Doubled(nn.Module):
         return {k: 2 * v for k, v in self.heads(self.backbone(frames)).items()}
 
 
+def sequential_net() -> SupervisedNet:
+    """A sequence encoder inside an nn.Sequential: streams through its first module."""
+    torch.manual_seed(4)
+    encoder = DroNetEncoder(SIZE)
+    inner = FrameSequenceEncoder(encoder, LastFrame(encoder.out_dim))
+    return SupervisedNet(nn.Sequential(inner, nn.Tanh()), TaskHeads(encoder.out_dim)).eval()
+
+
+class Opaque(nn.Module):
+    """A module that does not say how it streams: mean brightness of the window's frames."""
+
+    def forward(self, frames: torch.Tensor) -> dict[str, torch.Tensor]:
+        return {"steer": frames.mean(dim=(2, 3, 4)) @ torch.linspace(-1, 1, frames.shape[1])}
+
+
 def conv3d_lstm_net() -> SupervisedNet:
     """The 3D LSTM wiring: no per-frame encoder, so the window is re-encoded every frame."""
     torch.manual_seed(3)

@@ -185,7 +185,7 @@ def test_steering_only_system_has_no_collision_outputs(tiny_sim_root, tmp_path: 
 
 def test_a_stage_one_checkpoint_names_the_final_stage(trained_run, compose_eval) -> None:
     from mulvprl.apps import export as export_app
-    from mulvprl.apps.fly import load_policy
+    from mulvprl.apps.checkpoints import load_policy
 
     stage_one = trained_run["run_dir"] / "contrastive" / "best.ckpt"
     expected = (

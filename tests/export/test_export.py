@@ -62,7 +62,7 @@ def test_policy_and_streaming_graphs_match_pytorch(fmt: str, tmp_path: Path) -> 
         float(module(torch.from_numpy(checks[1]))["steer"][0]), abs=1e-4
     )
 
-    encoder, window = streaming_graphs(module)
+    encoder, window = streaming_graphs(module, example)
     frame = checks[0][0, :1]
     enc = Runner(
         export_graph(
@@ -87,7 +87,7 @@ def test_policy_and_streaming_graphs_match_pytorch(fmt: str, tmp_path: Path) -> 
 
 def test_systems_without_a_frame_encoder_export_only_the_whole_policy() -> None:
     with pytest.raises(MulvprlError, match="no per-frame encoder"):
-        streaming_graphs(conv3d_lstm_net())
+        streaming_graphs(conv3d_lstm_net(), torch.from_numpy(windows(1)[0]))
 
 
 @needs_ort

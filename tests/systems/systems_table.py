@@ -11,14 +11,15 @@ class System:
     tasks: tuple[str, ...]
     frames: int
     paper_params: float | None  # Table 3 at 324×244, if the paper gives it
+    streams: bool = True  # one encoder pass per frame (False: the encoder sees the whole window)
 
 
 SYSTEMS = {
     "dronet_sl": System(("train",), ("steer", "coll"), 1, 0.3e6),
     "nvidia_cnn_sl": System(("train",), ("steer",), 1, None),
-    "lstm3d_sl": System(("train",), ("steer",), 4, None),
+    "lstm3d_sl": System(("train",), ("steer",), 4, None, streams=False),
     "aco_cl": System(("contrastive", "head"), ("steer",), 1, None),
-    "vivit_cl": System(("contrastive", "head"), ("steer",), 4, None),
+    "vivit_cl": System(("contrastive", "head"), ("steer",), 4, None, streams=False),
     "dronet_supcr": System(("contrastive", "head"), ("steer",), 1, None),
     "deepexplorer_sil": System(("train",), ("steer",), 10, 16e6),
     "mulvprl": System(("contrastive", "head"), ("steer", "coll"), 4, 2.0e6),

@@ -4,15 +4,18 @@ few training steps that lower its loss, and the whole smoke pipeline writing met
 from __future__ import annotations
 
 import json
+import logging
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 from hydra.utils import instantiate
-from shared import compose_config
+from shared import TINY_SIZE, compose_config
 from systems_table import SYSTEMS, TINY_OVERRIDES
 
 from mulvprl.apps import train as train_app
+from mulvprl.control import StreamingPolicy
 from mulvprl.models import count_parameters
 
 STEER_KEYS = ("test/steer_rmse", "test/steer_eva", "test/steer_acc_0.05", "test/steer_acc_0.1")
@@ -43,6 +46,27 @@ def test_composition_and_params_at_hdin_resolution(name: str) -> None:
 def test_dronet_matches_its_keras_model_at_200x200() -> None:
     _, module = final_module("dronet_sl", "data=dronet")
     assert count_parameters(module) == 321_634
+
+
+@pytest.mark.parametrize("name", sorted(SYSTEMS))
+def test_every_system_streams_or_says_it_cannot(name: str, caplog) -> None:
+    """Streaming equals re-encoding the window; only whole-window encoders re-encode."""
+    size = TINY_SIZE[::-1]
+    cfg, module = final_module(name, f"data.width={size[1]}", f"data.height={size[0]}")
+    window = {"history": cfg.data.history, "step": cfg.data.step}
+    with caplog.at_level(logging.INFO, logger="mulvprl"):
+        policy = StreamingPolicy(module, size, **window)
+    assert "defines no stream_parts" not in caplog.text
+    assert "do not reproduce forward" not in caplog.text
+    assert policy.streaming is SYSTEMS[name].streams
+    reencode = StreamingPolicy(module, size, **window, streaming=False)
+    video = np.random.default_rng(0).integers(0, 256, (policy.span + 2, *size), dtype=np.uint8)
+    for frame in video:
+        got, ref = policy(frame), reencode(frame)
+        assert got.steer == pytest.approx(ref.steer, abs=1e-5)
+        assert (got.coll_prob is None) is (ref.coll_prob is None)
+        if ref.coll_prob is not None:
+            assert got.coll_prob == pytest.approx(ref.coll_prob, abs=1e-5)
 
 
 @pytest.mark.parametrize("data", ["hdin", "dronet", "sim"])

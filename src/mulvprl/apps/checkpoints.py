@@ -1,4 +1,5 @@
-"""Rebuild a trained system from one checkpoint of `mulvprl-train` (for eval, flight, export)."""
+"""Rebuild a trained system from one checkpoint of `mulvprl-train` (for eval, flight, export), and
+the flying policy of one (for mulvprl-fly and mulvprl-video)."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ import torch
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
+from mulvprl.control.policies import LoadedPolicy, TrainedModel, flying_policy
 from mulvprl.errors import CheckpointError
 
 
@@ -54,3 +56,23 @@ def load_trained(path: str | Path, map_location: str = "cpu") -> TrainedSystem:
         raise CheckpointError(f"{path}: weights do not match its system ({error})") from None
     module.eval()
     return TrainedSystem(module=module, config=config, stage=info["stage"], path=path)
+
+
+def trained_model(trained: TrainedSystem, key: str) -> TrainedModel:
+    """What a flight needs of a loaded checkpoint; `key` (ckpt, coll_ckpt) names it in messages."""
+    system = str(trained.config.get("system", "model"))
+    return TrainedModel(trained.module, trained.config.data, system, f"{key}={trained.path}")
+
+
+def load_policy(
+    ckpt: str | Path,
+    coll_ckpt: str | Path | None = None,
+    warmup: str = "zeros",
+    streaming: bool = True,
+    streams: int = 1,
+) -> LoadedPolicy:
+    """The streaming policy of a checkpoint on `streams` cameras; a system without a collision
+    head needs coll_ckpt."""
+    model = trained_model(load_trained(ckpt), "ckpt")
+    coll = trained_model(load_trained(coll_ckpt), "coll_ckpt") if coll_ckpt else None
+    return flying_policy(model, coll, warmup, streaming, streams)

@@ -121,7 +121,7 @@ def export_checkpoint(cfg: DictConfig) -> dict[str, Any]:
         },
     }
     try:
-        encoder, window = streaming_graphs(module)
+        encoder, window = streaming_graphs(module, example)
     except MulvprlError:
         encoder = window = None
     if encoder is not None:

@@ -10,7 +10,6 @@ from __future__ import annotations
 import hashlib
 import logging
 import re
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -19,25 +18,22 @@ import torch
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
-from mulvprl.apps.checkpoints import load_trained
+from mulvprl.apps.checkpoints import load_policy
 from mulvprl.apps.cli import hydra_app
 from mulvprl.apps.run_dir import discard_failed_start, register_resolvers, write_json_atomic
 from mulvprl.control import (
     OUTCOMES,
-    CombinedPolicy,
     Controller,
     ControllerParams,
     ExpertReference,
     FlightLimits,
     Pilot,
-    Policy,
     PolicyPilot,
     StraightReference,
     VideoWriter,
     annotate_frame,
     draw_flight,
     fly,
-    policy_from_trained,
 )
 from mulvprl.errors import MulvprlError, exit_on_user_error
 from mulvprl.sim import Camera, named_world
@@ -75,45 +71,6 @@ def register_fly_resolvers() -> None:
 
 
 register_fly_resolvers()
-
-
-@dataclass
-class LoadedPolicy:
-    """A trained policy ready to stream, with what the flight needs to know about it."""
-
-    policy: Policy
-    system: str
-    frame_size: tuple[int, int]  # width, height the training frames were rendered at
-    streaming: bool
-
-
-def load_policy(
-    ckpt: str, coll_ckpt: str | None = None, warmup: str = "zeros", streaming: bool = True
-) -> LoadedPolicy:
-    """The streaming policy of a checkpoint; a system without a collision head needs coll_ckpt."""
-    trained = load_trained(ckpt)
-    policy = policy_from_trained(trained.module, trained.config.data, warmup, streaming)
-    system = str(trained.config.get("system", "model"))
-    if not policy.has_steer:
-        raise MulvprlError(
-            f"ckpt={ckpt}: system {system!r} has no steering head; fly a system that steers "
-            "and pass this one as coll_ckpt=PATH"
-        )
-    combined: Policy = policy
-    if coll_ckpt:
-        coll = load_trained(coll_ckpt)
-        coll_policy = policy_from_trained(coll.module, coll.config.data, warmup, streaming)
-        if not coll_policy.has_coll:
-            raise MulvprlError(f"coll_ckpt={coll_ckpt}: this system has no collision head")
-        combined = CombinedPolicy(policy, coll_policy)
-        system = f"{system}+{coll.config.get('system', 'model')}_coll"
-    elif not policy.has_coll:
-        raise MulvprlError(
-            f"ckpt={ckpt}: system {system!r} has no collision head; pass coll_ckpt=PATH of one "
-            "that has (e.g. MulVPRL), as the paper flew its steering-only baselines"
-        )
-    size = (int(trained.config.data.width), int(trained.config.data.height))
-    return LoadedPolicy(combined, system, size, policy.streaming)
 
 
 def build_pilot(cfg: DictConfig, world_name: str) -> tuple[Pilot, str, tuple[int, int], bool]:

@@ -12,16 +12,16 @@ from mulvprl.control.flight import (
     StraightReference,
     fly,
 )
+from mulvprl.control.policies import LoadedPolicy, TrainedModel, flying_policy, policy_from_trained
 from mulvprl.control.recording import VideoWriter, annotate_frame, draw_flight
 from mulvprl.control.streaming import (
     WARMUPS,
+    BatchPolicy,
     CombinedPolicy,
     Policy,
     Prediction,
     StreamingPolicy,
-    StreamParts,
-    find_stream_parts,
-    policy_from_trained,
+    verified_stream_parts,
 )
 from mulvprl.control.video import VideoStep, read_frames, run_on_frames, write_predictions_csv
 
@@ -29,6 +29,7 @@ __all__ = [
     "OUTCOMES",
     "STOP",
     "WARMUPS",
+    "BatchPolicy",
     "CombinedPolicy",
     "Command",
     "Controller",
@@ -37,22 +38,24 @@ __all__ = [
     "ExpertReference",
     "FlightLimits",
     "FlightRecord",
+    "LoadedPolicy",
     "Pilot",
     "Policy",
     "PolicyPilot",
     "Prediction",
     "StraightReference",
-    "StreamParts",
     "StreamingPolicy",
+    "TrainedModel",
     "VideoStep",
     "VideoWriter",
     "annotate_frame",
     "draw_flight",
-    "find_stream_parts",
     "fly",
+    "flying_policy",
     "policy_from_trained",
     "read_frames",
     "run_drone",
     "run_on_frames",
+    "verified_stream_parts",
     "write_predictions_csv",
 ]

@@ -1,15 +1,19 @@
-"""Streaming inference: one encoder pass per camera frame, embeddings kept in a ring buffer.
+"""Streaming inference for S camera streams at once: one encoder pass per frame and stream, the
+embeddings kept in one ring buffer per stream.
 
 A window [t−kn, …, t−n, t] (k = history, n = step) is rebuilt from the buffered embeddings of
-the latest k·n + 1 frames and the temporal model is rerun over its k + 1 strided embeddings, which
-gives the same outputs as re-encoding the whole window. Systems whose parts are not exposed are
-flown by re-encoding their buffered frames every time, so every system flies.
+the latest k·n + 1 frames and the window function (temporal model, projectors, heads) is rerun
+over its k + 1 strided embeddings, which gives the same outputs as re-encoding the whole window.
+The parts come from the module's `stream_parts()` (`mulvprl.models.StreamParts`); a module that
+cannot stream (or does not say) is flown by re-encoding its buffered frames, logged once per
+policy. S streams (cameras, or worlds flown in lockstep) step in one batched call; S = 1 is the
+single-camera `Policy` of flights, videos and drones.
 """
 
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -20,11 +24,10 @@ from torch import nn
 
 from mulvprl.datamodules.preprocess import Preprocess
 from mulvprl.errors import MulvprlError
-from mulvprl.models import DeepExplorerNet, FrameSequenceEncoder, ProspectiveBackbone, SupervisedNet
+from mulvprl.models import StreamParts, stream_parts_of
 
 log = logging.getLogger(__name__)
 WARMUPS = ("zeros", "repeat")
-WindowFn = Callable[[torch.Tensor], Mapping[str, torch.Tensor]]
 
 
 @dataclass(frozen=True)
@@ -43,53 +46,20 @@ class Policy(Protocol):
     def __call__(self, frame: np.ndarray) -> Prediction: ...
 
 
-@dataclass(frozen=True)
-class StreamParts:
-    """A system cut in two: a per-frame encoder (N,1,H,W)→(N,D) and the rest (B,T,D)→outputs."""
+class BatchPolicy(Protocol):
+    """`streams` independent camera streams, stepped together: one prediction per given frame.
 
-    encoder: nn.Module
-    window: WindowFn
-
-
-def _sequence_split(seq: nn.Module | None) -> tuple[nn.Module, WindowFn] | None:
-    """(per-frame encoder, rest) of a sequence encoder whose wiring is known."""
-    if isinstance(seq, ProspectiveBackbone):
-        return seq.encoder, seq.project
-    if isinstance(seq, FrameSequenceEncoder):
-        return seq.encoder, seq.temporal
-    return None
-
-
-def find_stream_parts(module: nn.Module) -> StreamParts | None:
-    """The encoder / rest split of the systems whose wiring is known, else None.
-
-    Covers a stage with `backbone` and `heads` (MulVPRL and its ablations; one-stage nets on a
-    FrameSequenceEncoder; linear probes on a contrastive encoder's `state`), a SupervisedNet on a
-    FrameSequenceEncoder (DroNet, PilotNet, ...), and a DeepExplorerNet, as the module itself or
-    one of its children. Anything else (3-D convolutions, ViViT) has no split. The caller checks
-    the split against `forward`, so a module that post-processes its outputs is not fooled.
+    `step(frames, streams)` pushes frames[i] into stream streams[i] (default: every stream, in
+    order) and leaves the others as they are; `reset(streams)` restarts those streams' windows.
     """
-    backbone, heads = getattr(module, "backbone", None), getattr(module, "heads", None)
-    if isinstance(backbone, nn.Module) and isinstance(heads, nn.Module):
-        if getattr(module, "head_input", "output") == "state":
-            backbone = getattr(backbone, "sequence_encoder", None)
-        split = _sequence_split(backbone)
-        if split is not None:
-            encoder, rest = split
-            return StreamParts(encoder, lambda e: heads(rest(e)))
-    for part in (module, *module.children()):
-        if isinstance(part, SupervisedNet):
-            split = _sequence_split(part.sequence_encoder)
-            if split is not None:
-                encoder, rest = split
-                return StreamParts(encoder, lambda e, h=part.heads, r=rest: h(r(e)))
-        if isinstance(part, DeepExplorerNet):
-            net = part
-            return StreamParts(
-                net.encoder,
-                lambda e, n=net: {"steer": n.head(e[:, -1], n.predictor(n.temporal(e)))},
-            )
-    return None
+
+    streams: int
+
+    def reset(self, streams: Sequence[int] | None = None) -> None: ...
+
+    def step(
+        self, frames: Sequence[np.ndarray], streams: Sequence[int] | None = None
+    ) -> list[Prediction]: ...
 
 
 def _max_difference(a: Mapping[str, torch.Tensor], b: Mapping[str, torch.Tensor]) -> float:
@@ -99,13 +69,35 @@ def _max_difference(a: Mapping[str, torch.Tensor], b: Mapping[str, torch.Tensor]
     return max(float((a[k] - b[k]).abs().max()) for k in keys)
 
 
+def verified_stream_parts(
+    module: nn.Module, example: torch.Tensor, tolerance: float = 1e-4
+) -> StreamParts | None:
+    """The module's stream parts if they reproduce `forward` on `example` (B, T, 1, H, W) within
+    `tolerance`, else None; says which (a module that post-processes its outputs fails the check).
+    """
+    name = type(module).__name__
+    parts = stream_parts_of(module)
+    if parts is None:
+        log.info("%s has no per-frame encoder: each frame re-encodes its whole window", name)
+        return None
+    b, t = example.shape[:2]
+    with torch.inference_mode():
+        whole = module(example)
+        split = parts.window(parts.encoder(example.flatten(0, 1)).unflatten(0, (b, t)))
+    if _max_difference(split, whole) > tolerance:
+        log.warning("%s: stream_parts() do not reproduce forward(); re-encoding windows", name)
+        return None
+    return parts
+
+
 class StreamingPolicy:
-    """Runs a trained module (eval mode) frame by frame on uint8 greyscale (or BGR) frames.
+    """Runs a trained module (eval mode) on `streams` camera streams of uint8 greyscale (or BGR)
+    frames, frame by frame; a `Policy` (`__call__(frame)`) when streams = 1.
 
     `module(frames (B, T, 1, H, W) in [0, 1])` must return {"steer": (B,)} and optionally
     {"coll": (B,) logit}. `preprocess` resizes/crops incoming frames as the training data were;
-    `warmup` fills the window before k·n + 1 frames arrived: "zeros" (black frames, as the
-    authors' flight script) or "repeat" (the first frame, the data's `start=pad` rule).
+    `warmup` fills a stream's window before k·n + 1 of its frames arrived: "zeros" (black frames,
+    as the authors' flight script) or "repeat" (its first frame, the data's `start=pad` rule).
     `streaming=False` forces re-encoding the window, the reference the streaming path must equal.
     """
 
@@ -119,57 +111,76 @@ class StreamingPolicy:
         warmup: str = "zeros",
         streaming: bool = True,
         check_tolerance: float = 1e-4,
+        streams: int = 1,
     ) -> None:
         if history < 0 or step < 1:
             raise MulvprlError(f"history={history}, step={step}: expected history >= 0, step >= 1")
         if warmup not in WARMUPS:
             raise MulvprlError(f"warmup={warmup!r}: expected one of {WARMUPS}")
+        if streams < 1:
+            raise MulvprlError(f"streams={streams}: expected at least 1")
         self.module = module.eval()
         self.image_size = (int(image_size[0]), int(image_size[1]))
-        self.history, self.step, self.warmup = history, step, warmup
+        self.history, self.step_size, self.warmup = history, step, warmup
         self.preprocess = preprocess
+        self.streams = streams
         self.span = history * step + 1
         # ring position of frame t−j·n is (pos − j·n) mod span, oldest first
         self._offsets = torch.arange(history, -1, -1) * step
-        self.parts = find_stream_parts(module) if streaming else None
-        if self.parts is not None and not self._parts_agree(check_tolerance):
-            log.warning("%s: parts do not reproduce forward(); re-encoding windows", type(module))
-            self.parts = None
+        self.parts = None
+        if streaming:
+            generator = torch.Generator().manual_seed(0)
+            example = torch.rand(2, history + 1, 1, *self.image_size, generator=generator)
+            self.parts = verified_stream_parts(self.module, example, check_tolerance)
         with torch.inference_mode():
             probe = self.module(torch.zeros(1, history + 1, 1, *self.image_size))
         self.has_coll = "coll" in probe
         self.has_steer = "steer" in probe
-        self._zero_item = self._item(torch.zeros(1, 1, *self.image_size))
-        self.reset()
+        zero = self._items(torch.zeros(1, 1, *self.image_size))
+        self._ring = zero.expand(streams, self.span, *zero.shape[1:]).clone()
+        self._pos = torch.full((streams,), -1, dtype=torch.long)
+        self.frames_seen = torch.zeros(streams, dtype=torch.long)
+        self._zero_item = zero[0]
 
     @property
     def streaming(self) -> bool:
-        """True when each frame costs one encoder pass (the parts of the system are known)."""
+        """True when each frame costs one encoder pass (the module's parts are known)."""
         return self.parts is not None
 
-    def _parts_agree(self, tolerance: float) -> bool:
-        """A system that post-processes its outputs would not match its split: check once."""
-        generator = torch.Generator().manual_seed(0)
-        frames = torch.rand(2, self.history + 1, 1, *self.image_size, generator=generator)
-        with torch.inference_mode():
-            whole = self.module(frames)
-            b, t = frames.shape[:2]
-            split = self.parts.window(self.parts.encoder(frames.flatten(0, 1)).unflatten(0, (b, t)))
-        return _max_difference(split, whole) <= tolerance
-
     @torch.inference_mode()
-    def _item(self, x: torch.Tensor) -> torch.Tensor:
-        """What the ring buffer holds for frame(s) x (N,1,H,W): embeddings, or the frames."""
+    def _items(self, x: torch.Tensor) -> torch.Tensor:
+        """What the ring buffers hold for frames x (N,1,H,W): embeddings, or the frames."""
         return self.parts.encoder(x) if self.parts is not None else x
 
-    def reset(self) -> None:
-        """Forget the past frames (a new flight): the window holds the warm-up again."""
-        self._ring = self._zero_item.expand(self.span, *self._zero_item.shape[1:]).clone()
-        self._pos = -1
-        self.frames_seen = 0
+    def _indices(self, streams: Sequence[int] | None, count: int | None = None) -> torch.Tensor:
+        if streams is None:
+            index = torch.arange(self.streams)
+        else:
+            index = torch.as_tensor(list(streams), dtype=torch.long).reshape(-1)
+            if len(index) and (index.min() < 0 or index.max() >= self.streams):
+                raise MulvprlError(
+                    f"streams={list(streams)}: expected indices in [0, {self.streams})"
+                )
+            if len(index.unique()) != len(index):
+                raise MulvprlError(f"streams={list(streams)}: a stream given twice in one step")
+        if count is not None and count != len(index):
+            raise MulvprlError(f"{count} frames for {len(index)} streams: expected one per stream")
+        return index
 
-    def to_tensor(self, frame: np.ndarray) -> torch.Tensor:
-        """uint8 (H, W) greyscale or (H, W, 3) BGR frame → (1, 1, H, W) float in [0, 1]."""
+    def reset(self, streams: Sequence[int] | None = None) -> None:
+        """Forget the past frames of these streams (default all; a new flight): their windows hold
+        the warm-up again."""
+        index = self._indices(streams)
+        self._ring[index] = self._zero_item
+        self._pos[index] = -1
+        self.frames_seen[index] = 0
+
+    def to_tensor(self, frames: Sequence[np.ndarray]) -> torch.Tensor:
+        """uint8 (H, W) greyscale or (H, W, 3) BGR frames → (N, 1, H, W) float in [0, 1]."""
+        pixels = np.stack([self._pixels(frame) for frame in frames])
+        return torch.from_numpy(pixels).float().div_(255.0).unsqueeze(1)
+
+    def _pixels(self, frame: np.ndarray) -> np.ndarray:
         frame = np.asarray(frame)
         if frame.ndim == 3 and frame.shape[2] == 3:
             frame = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY)
@@ -180,67 +191,75 @@ class StreamingPolicy:
                 f"frame of shape {frame.shape}: expected (H, W)={self.image_size}, the size the "
                 "policy was trained at (greyscale, or BGR with 3 channels)"
             )
-        return torch.from_numpy(np.ascontiguousarray(frame)).float().div_(255.0)[None, None]
+        return frame
 
     @torch.inference_mode()
-    def outputs(self, frame: np.ndarray) -> dict[str, torch.Tensor]:
-        """Push one frame, return the module's raw outputs for the window that ends at it."""
-        item = self._item(self.to_tensor(frame))[0]
-        if self.frames_seen == 0 and self.warmup == "repeat":
-            self._ring[:] = item
-        self._pos = (self._pos + 1) % self.span
-        self._ring[self._pos] = item
-        self.frames_seen += 1
-        window = self._ring[(self._pos - self._offsets) % self.span].unsqueeze(0)
-        return dict(self.parts.window(window) if self.parts is not None else self.module(window))
+    def outputs(
+        self, frames: Sequence[np.ndarray], streams: Sequence[int] | None = None
+    ) -> dict[str, torch.Tensor]:
+        """Push frames[i] into stream streams[i]; the module's raw outputs, {task: (N,)}, for the
+        windows that end at them."""
+        index = self._indices(streams, len(frames))
+        items = self._items(self.to_tensor(frames))
+        if self.warmup == "repeat":
+            first = self.frames_seen[index] == 0
+            self._ring[index[first]] = items[first, None]
+        pos = (self._pos[index] + 1) % self.span
+        self._pos[index] = pos
+        self._ring[index, pos] = items
+        self.frames_seen[index] += 1
+        windows = self._ring[index[:, None], (pos[:, None] - self._offsets) % self.span]
+        return dict(self.parts.window(windows) if self.parts is not None else self.module(windows))
+
+    def step(
+        self, frames: Sequence[np.ndarray], streams: Sequence[int] | None = None
+    ) -> list[Prediction]:
+        """One prediction per frame: frames[i] is the next frame of stream streams[i]."""
+        out = self.outputs(frames, streams)
+        n = len(frames)
+        coll = torch.sigmoid(out["coll"]).tolist() if "coll" in out else [None] * n
+        # A collision-only system (an ablation without RegProj) steers nothing: 0.
+        steer = out["steer"].tolist() if "steer" in out else [0.0] * n
+        return [Prediction(steer=s, coll_prob=c) for s, c in zip(steer, coll, strict=True)]
 
     def __call__(self, frame: np.ndarray) -> Prediction:
-        out = self.outputs(frame)
-        coll = float(torch.sigmoid(out["coll"][0])) if "coll" in out else None
-        # A collision-only system (an ablation without RegProj) steers nothing: 0.
-        steer = float(out["steer"][0]) if "steer" in out else 0.0
-        return Prediction(steer=steer, coll_prob=coll)
+        """The next frame of the only stream."""
+        if self.streams != 1:
+            raise MulvprlError(f"streams={self.streams}: step(frames) takes one frame per stream")
+        return self.step([frame])[0]
 
 
 class CombinedPolicy:
     """Steering of one policy, collision probability of another (as the paper flew the
-    steering-only baselines); both see every frame."""
+    steering-only baselines); both see every frame. Batched (`step`) when both are."""
 
-    def __init__(self, steer: Policy, coll: Policy) -> None:
+    def __init__(self, steer: Policy | BatchPolicy, coll: Policy | BatchPolicy) -> None:
         self.steer_policy, self.coll_policy = steer, coll
 
-    def reset(self) -> None:
-        self.steer_policy.reset()
-        self.coll_policy.reset()
+    @property
+    def streams(self) -> int:
+        return self.steer_policy.streams
+
+    def reset(self, streams: Sequence[int] | None = None) -> None:
+        if streams is None:
+            self.steer_policy.reset()
+            self.coll_policy.reset()
+        else:
+            self.steer_policy.reset(streams)
+            self.coll_policy.reset(streams)
+
+    def step(
+        self, frames: Sequence[np.ndarray], streams: Sequence[int] | None = None
+    ) -> list[Prediction]:
+        steer = self.steer_policy.step(frames, streams)
+        coll = self.coll_policy.step(frames, streams)
+        return [_combined(s, c) for s, c in zip(steer, coll, strict=True)]
 
     def __call__(self, frame: np.ndarray) -> Prediction:
-        steer = self.steer_policy(frame).steer
-        coll = self.coll_policy(frame).coll_prob
-        if coll is None:
-            raise MulvprlError("coll_ckpt: the collision policy has no collision head")
-        return Prediction(steer=steer, coll_prob=coll)
+        return _combined(self.steer_policy(frame), self.coll_policy(frame))
 
 
-def policy_from_trained(
-    module: nn.Module, data: Mapping, warmup: str = "zeros", streaming: bool = True
-) -> StreamingPolicy:
-    """The streaming policy of a trained system, from its run config's `data` node (frame size,
-    crop, history, step), so it sees frames exactly as its training data were made."""
-    try:
-        width, height = int(data["width"]), int(data["height"])
-        crop = data.get("crop")
-        preprocess = Preprocess(
-            width, height, None if crop is None else tuple(int(c) for c in crop)
-        )
-        history, step = int(data["history"]), int(data["step"])
-    except (KeyError, TypeError) as error:
-        raise MulvprlError(f"run config data: missing or invalid key ({error})") from None
-    return StreamingPolicy(
-        module,
-        preprocess.output_size,
-        history=history,
-        step=step,
-        preprocess=preprocess,
-        warmup=warmup,
-        streaming=streaming,
-    )
+def _combined(steer: Prediction, coll: Prediction) -> Prediction:
+    if coll.coll_prob is None:
+        raise MulvprlError("coll_ckpt: the collision policy has no collision head")
+    return Prediction(steer=steer.steer, coll_prob=coll.coll_prob)

@@ -10,8 +10,9 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from mulvprl.control.streaming import StreamParts, find_stream_parts
+from mulvprl.control.streaming import verified_stream_parts
 from mulvprl.errors import MulvprlError
+from mulvprl.models import StreamParts
 
 
 def _outputs(out: dict[str, torch.Tensor]) -> tuple[torch.Tensor, ...]:
@@ -59,9 +60,10 @@ class WindowGraph(nn.Module):
         return _outputs(self.window(embeddings))
 
 
-def streaming_graphs(module: nn.Module) -> tuple[EncoderGraph, WindowGraph]:
-    """The two streaming graphs; an error for systems without a per-frame encoder."""
-    parts = find_stream_parts(module)
+def streaming_graphs(module: nn.Module, example: torch.Tensor) -> tuple[EncoderGraph, WindowGraph]:
+    """The two streaming graphs, from the module's `stream_parts()` checked against `forward` on
+    `example` (B, T, 1, H, W); an error for systems without a per-frame encoder."""
+    parts = verified_stream_parts(module, example)
     if parts is None:
         raise MulvprlError(
             f"{type(module).__name__}: no per-frame encoder to stream; export the whole policy"

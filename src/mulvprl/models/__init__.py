@@ -17,6 +17,7 @@ from mulvprl.models.pilotnet import PilotNet
 from mulvprl.models.resnet import ResNetEncoder
 from mulvprl.models.resnet8 import ResNet8Trunk
 from mulvprl.models.sequence import FrameSequenceEncoder, encode_frames
+from mulvprl.models.streaming import StreamParts, stream_parts_of
 from mulvprl.models.temporal import GRUTemporal, LastFrame, LSTMTemporal
 from mulvprl.models.vivit import FactorisedViViT
 
@@ -38,12 +39,14 @@ __all__ = [
     "ResNet8Trunk",
     "ResNetEncoder",
     "SameConv2d",
+    "StreamParts",
     "SupervisedNet",
     "TaskHeads",
     "ViewAugment",
     "count_parameters",
     "encode_frames",
     "keras_l2_to_weight_decay",
+    "stream_parts_of",
     "trainable_parameters",
     "weight_decay_groups",
 ]

@@ -8,6 +8,7 @@ from torch import nn
 
 from mulvprl.errors import MulvprlError
 from mulvprl.models.sequence import encode_frames
+from mulvprl.models.streaming import StreamParts, stream_parts_of
 from mulvprl.precision import at_least_float32
 
 
@@ -51,6 +52,10 @@ class ProspectiveBackbone(nn.Module):
 
     def forward(self, frames: torch.Tensor) -> dict[str, torch.Tensor]:
         return self.project(self.encode(frames))
+
+    def stream_parts(self) -> StreamParts:
+        """The encoder per frame, `project` on the window."""
+        return StreamParts(self.encoder, self.project)
 
     def embed_future(self, future: torch.Tensor) -> torch.Tensor:
         """(B, C, H, W) future frame → (B, D) L2-normalised encoder embedding."""
@@ -98,8 +103,20 @@ class ContrastiveEncoder(nn.Module):
         return self.sequence_encoder(frames)
 
     def forward(self, frames: torch.Tensor) -> dict[str, torch.Tensor]:
-        state = self.state(frames)
+        return self.project(self.state(frames))
+
+    def project(self, state: torch.Tensor) -> dict[str, torch.Tensor]:
+        """(B, D) features → {name: L2-normalised projection}."""
         return {name: F.normalize(proj(state), dim=-1) for name, proj in self.projectors.items()}
+
+    def state_stream_parts(self) -> StreamParts | None:
+        """How `state` streams: the sequence encoder's parts (None for ViViT)."""
+        return stream_parts_of(self.sequence_encoder)
+
+    def stream_parts(self) -> StreamParts | None:
+        """How `forward` streams: `state`'s parts, then the projectors."""
+        parts = self.state_stream_parts()
+        return None if parts is None else parts.then(self.project)
 
     def l2_kernels(self) -> list[nn.Parameter]:
         """The sequence encoder's Keras-L2 kernels, if it has any."""

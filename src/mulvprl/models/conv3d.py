@@ -29,3 +29,7 @@ class Conv3DStack(nn.Module):
     def forward(self, frames: torch.Tensor) -> torch.Tensor:
         x = self.layers(frames.transpose(1, 2))  # (B, C, T, H, W)
         return x.mean(dim=(-2, -1)).transpose(1, 2)
+
+    def stream_parts(self) -> None:
+        """None: every layer mixes neighbouring frames, so no frame has an embedding of its own."""
+        return None

@@ -10,6 +10,7 @@ import torch
 from torch import nn
 
 from mulvprl.models.sequence import encode_frames
+from mulvprl.models.streaming import StreamParts
 
 
 class DeepExplorerHead(nn.Module):
@@ -62,11 +63,19 @@ class DeepExplorerNet(nn.Module):
             everything = self.encoder(torch.cat([frames.flatten(0, 1), future], dim=0))
             observed, future_embedding = everything.split([b * t, b], dim=0)
             embedded = observed.unflatten(0, (b, t))
-        predicted = self.predictor(self.temporal(embedded))
-        out = {"steer": self.head(embedded[:, -1], predicted), "predicted": predicted}
+        out = self.from_embeddings(embedded)
         if future is not None:
             out["future"] = future_embedding
         return out
+
+    def from_embeddings(self, embedded: torch.Tensor) -> dict[str, torch.Tensor]:
+        """(B, T, D) frame embeddings → {"steer": (B,), "predicted": z'_{t+1} (B, D)}."""
+        predicted = self.predictor(self.temporal(embedded))
+        return {"steer": self.head(embedded[:, -1], predicted), "predicted": predicted}
+
+    def stream_parts(self) -> StreamParts:
+        """The encoder per frame, the rest (`from_embeddings`) on the window."""
+        return StreamParts(self.encoder, self.from_embeddings)
 
     def l2_kernels(self) -> list[nn.Parameter]:
         """The encoder's Keras-L2 kernels, if it has any (DeepExplorer_MulVPRL's ResNet8)."""

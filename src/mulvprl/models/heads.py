@@ -7,6 +7,7 @@ from torch import nn
 
 from mulvprl.errors import MulvprlError
 from mulvprl.models.layers import KerasLinear
+from mulvprl.models.streaming import StreamParts, stream_parts_of
 
 
 class TaskHeads(nn.Module):
@@ -53,6 +54,11 @@ class SupervisedNet(nn.Module):
 
     def forward(self, frames: torch.Tensor) -> dict[str, torch.Tensor]:
         return self.heads(self.sequence_encoder(frames))
+
+    def stream_parts(self) -> StreamParts | None:
+        """The sequence encoder's parts, then the heads (None if it cannot stream)."""
+        parts = stream_parts_of(self.sequence_encoder)
+        return None if parts is None else parts.then(self.heads)
 
     def l2_kernels(self) -> list[nn.Parameter]:
         """The encoder's Keras-L2 kernels, if it has any."""

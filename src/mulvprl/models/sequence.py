@@ -5,6 +5,8 @@ from __future__ import annotations
 import torch
 from torch import nn
 
+from mulvprl.models.streaming import StreamParts
+
 
 def encode_frames(encoder: nn.Module, frames: torch.Tensor) -> torch.Tensor:
     """Run a frame encoder over all B·T frames in one pass: (B, T, C, H, W) → (B, T, D)."""
@@ -23,6 +25,10 @@ class FrameSequenceEncoder(nn.Module):
 
     def forward(self, frames: torch.Tensor) -> torch.Tensor:
         return self.temporal(encode_frames(self.encoder, frames))
+
+    def stream_parts(self) -> StreamParts:
+        """The encoder per frame, the temporal model on the window."""
+        return StreamParts(self.encoder, self.temporal)
 
     def l2_kernels(self) -> list[nn.Parameter]:
         """The encoder's Keras-L2 kernels, if it has any."""

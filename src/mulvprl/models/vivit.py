@@ -72,6 +72,11 @@ class FactorisedViViT(nn.Module):
         tokens = torch.cat([self.temporal_cls.expand(b, -1, -1), frame_tokens], dim=1)
         return self._pool(self.temporal(tokens + self.temporal_pos[:, : t + 1]))
 
+    def stream_parts(self) -> None:
+        """None: the spatial transformer's frame tokens are not exposed as a per-frame module
+        (streaming them would need the encoder split into its own module, new checkpoint keys)."""
+        return None
+
     def _pool(self, tokens: torch.Tensor) -> torch.Tensor:
         """(N, 1 + L, dim) transformer output → (N, dim)."""
         return tokens[:, 1:].mean(dim=1) if self.pool == "mean" else tokens[:, 0]

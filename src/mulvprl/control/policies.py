@@ -1,0 +1,97 @@
+"""A trained system as a flying policy: frames prepared as its training data were, and a collision
+policy of a second system for one without a collision head (as the paper flew them)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from torch import nn
+
+from mulvprl.control.streaming import CombinedPolicy, StreamingPolicy
+from mulvprl.datamodules.preprocess import Preprocess
+from mulvprl.errors import MulvprlError
+
+
+@dataclass(frozen=True)
+class TrainedModel:
+    """A trained module with what its run config says: the `data` node (width, height, crop,
+    history, step), the system's name, and where it came from (named in messages)."""
+
+    module: nn.Module
+    data: Mapping[str, Any]
+    system: str
+    source: str
+
+
+@dataclass
+class LoadedPolicy:
+    """A trained policy ready to stream, with what the flight needs to know about it."""
+
+    policy: StreamingPolicy | CombinedPolicy
+    system: str
+    frame_size: tuple[int, int]  # width, height the training frames were rendered at
+    streaming: bool
+
+
+def policy_from_trained(
+    module: nn.Module,
+    data: Mapping[str, Any],
+    warmup: str = "zeros",
+    streaming: bool = True,
+    streams: int = 1,
+) -> StreamingPolicy:
+    """The streaming policy of a trained system, from its run config's `data` node (frame size,
+    crop, history, step), so it sees frames exactly as its training data were made."""
+    try:
+        width, height = int(data["width"]), int(data["height"])
+        crop = data.get("crop")
+        preprocess = Preprocess(
+            width, height, None if crop is None else tuple(int(c) for c in crop)
+        )
+        history, step = int(data["history"]), int(data["step"])
+    except (KeyError, TypeError) as error:
+        raise MulvprlError(f"run config data: missing or invalid key ({error})") from None
+    return StreamingPolicy(
+        module,
+        preprocess.output_size,
+        history=history,
+        step=step,
+        preprocess=preprocess,
+        warmup=warmup,
+        streaming=streaming,
+        streams=streams,
+    )
+
+
+def flying_policy(
+    model: TrainedModel,
+    coll: TrainedModel | None = None,
+    warmup: str = "zeros",
+    streaming: bool = True,
+    streams: int = 1,
+) -> LoadedPolicy:
+    """The policy that flies `model` on `streams` cameras; a system without a collision head needs
+    `coll`, whose collision head then decides the speed."""
+    policy = policy_from_trained(model.module, model.data, warmup, streaming, streams)
+    if not policy.has_steer:
+        raise MulvprlError(
+            f"{model.source}: system {model.system!r} has no steering head; fly a system that "
+            "steers and pass this one as coll_ckpt=PATH"
+        )
+    combined: StreamingPolicy | CombinedPolicy = policy
+    system = model.system
+    if coll is not None:
+        coll_policy = policy_from_trained(coll.module, coll.data, warmup, streaming, streams)
+        if not coll_policy.has_coll:
+            raise MulvprlError(f"{coll.source}: this system has no collision head")
+        combined = CombinedPolicy(policy, coll_policy)
+        system = f"{system}+{coll.system}_coll"
+    elif not policy.has_coll:
+        raise MulvprlError(
+            f"{model.source}: system {model.system!r} has no collision head; pass coll_ckpt=PATH "
+            "of one that has (e.g. MulVPRL), as the paper flew its steering-only baselines"
+        )
+    size = (int(model.data["width"]), int(model.data["height"]))
+    return LoadedPolicy(combined, system, size, policy.streaming)
