@@ -1,4 +1,5 @@
-"""Streaming inference vs re-encoding the window, MulVPRL at 324×244 on one CPU thread.
+"""Streaming inference vs re-encoding the window, MulVPRL at 324×244 on one CPU thread, and
+S = 8 streams stepped in one batched call against 8 streams stepped one by one.
 
     OMP_NUM_THREADS=1 .venv/bin/python bench/bench_streaming.py
 
@@ -37,6 +38,7 @@ from mulvprl.losses import BetaSchedule
 from mulvprl.models import GRUTemporal, KerasLinear, MulVPRLEncoder, ProspectiveBackbone, TaskHeads
 
 SIZE = (244, 324)
+STREAMS = 8
 OUT = Path(__file__).parent / "results" / "streaming.json"
 
 
@@ -61,6 +63,18 @@ def policy_fps(policy: StreamingPolicy, frames: np.ndarray, seconds: float = 3.0
     return count / elapsed
 
 
+def streams_fps(policy: StreamingPolicy, frames: np.ndarray, seconds: float = 3.0) -> float:
+    """Frames/s summed over the streams of a batched policy, each step feeding every stream."""
+    policy.reset()
+    batch = [frames[i % len(frames)] for i in range(policy.streams)]
+    policy.step(batch)
+    count, start = 0, time.perf_counter()
+    while (elapsed := time.perf_counter() - start) < seconds:
+        policy.step(batch)
+        count += policy.streams
+    return count / elapsed
+
+
 def main() -> None:
     torch.set_num_threads(1)
     torch.manual_seed(0)
@@ -73,6 +87,10 @@ def main() -> None:
         "threads": 1,
         "torch_streaming_fps": policy_fps(streaming, frames),
         "torch_reencode_fps": policy_fps(window, frames),
+        # one stream at a time is torch_streaming_fps; batched, frames/s over all 8 streams
+        f"torch_streaming_fps_{STREAMS}_streams_batched": streams_fps(
+            StreamingPolicy(module, SIZE, history=3, step=2, streams=STREAMS), frames
+        ),
     }
     if onnxruntime_available():
         with tempfile.TemporaryDirectory() as tmp:

@@ -103,20 +103,13 @@ class ContrastiveEncoder(nn.Module):
         return self.sequence_encoder(frames)
 
     def forward(self, frames: torch.Tensor) -> dict[str, torch.Tensor]:
-        return self.project(self.state(frames))
-
-    def project(self, state: torch.Tensor) -> dict[str, torch.Tensor]:
-        """(B, D) features → {name: L2-normalised projection}."""
+        state = self.state(frames)
         return {name: F.normalize(proj(state), dim=-1) for name, proj in self.projectors.items()}
 
     def state_stream_parts(self) -> StreamParts | None:
-        """How `state` streams: the sequence encoder's parts (None for ViViT)."""
+        """How `state` streams (what a linear probe reads): the sequence encoder's parts, None
+        for ViViT. The projections are only contrasted in stage I, never streamed."""
         return stream_parts_of(self.sequence_encoder)
-
-    def stream_parts(self) -> StreamParts | None:
-        """How `forward` streams: `state`'s parts, then the projectors."""
-        parts = self.state_stream_parts()
-        return None if parts is None else parts.then(self.project)
 
     def l2_kernels(self) -> list[nn.Parameter]:
         """The sequence encoder's Keras-L2 kernels, if it has any."""
