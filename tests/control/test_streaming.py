@@ -20,7 +20,13 @@ from tiny_systems import (
     sequential_net,
 )
 
-from mulvprl.control import CombinedPolicy, StreamingPolicy, policy_from_trained
+from mulvprl.control import (
+    CombinedPolicy,
+    StreamingPolicy,
+    TrainedModel,
+    flying_policy,
+    policy_from_trained,
+)
 from mulvprl.errors import MulvprlError
 
 
@@ -192,3 +198,20 @@ def test_an_unknown_module_falls_back_to_reencoding_with_a_logged_message(caplog
     expected = reference_windows(module, video, 2, 2, "zeros")
     for frame, ref in zip(video, expected, strict=True):
         assert policy(frame).steer == pytest.approx(float(ref["steer"][0]), abs=1e-6)
+
+
+def test_a_trained_model_and_a_collision_model_fly_as_one_batched_policy() -> None:
+    data = {"width": SIZE[1], "height": SIZE[0], "crop": None, "history": 3, "step": 2}
+    steer_only = TrainedModel(mulvprl_stage(tasks=("steer",)), data, "probe", "ckpt=a.ckpt")
+    with pytest.raises(MulvprlError, match=r"ckpt=a.ckpt: system 'probe' has no collision head"):
+        flying_policy(steer_only)
+    coll = TrainedModel(mulvprl_stage(), data, "mulvprl", "coll_ckpt=b.ckpt")
+    loaded = flying_policy(steer_only, coll, streams=2)
+    assert loaded.system == "probe+mulvprl_coll"
+    assert loaded.frame_size == (SIZE[1], SIZE[0]) and loaded.streaming
+    alone = StreamingPolicy(mulvprl_stage(), SIZE)
+    video = frames(3)
+    for frame in video:
+        got = loaded.policy.step([frame, frame])
+        assert got[0].steer == pytest.approx(got[1].steer, abs=1e-6)
+        assert got[0].coll_prob == pytest.approx(alone(frame).coll_prob, abs=1e-5)
