@@ -13,7 +13,7 @@ $(BIN)/activate:
 # Keep a torch the environment already has (e.g. a CUDA build); otherwise install $(TORCH), a CPU build here.
 $(VENV)/.installed: $(BIN)/activate pyproject.toml
 	@$(BIN)/python -c "import torch" 2>/dev/null || $(PIP) install -q "$(TORCH)"
-	$(PIP) install -q -e ".[dev,cluster,export,viz]"
+	$(PIP) install -q -e ".[dev,cluster,export,viz,search]"
 	@touch $@
 
 install: $(VENV)/.installed

@@ -11,14 +11,21 @@ defaults:
   - experiment: mulvprl
   - protocol: null  # sim | paper: the paper protocol's budget (mulvprl-paper, docs/RESULTS.md)
   - launcher: null   # slurm | local_parallel (pip install "mulvprl[cluster]")
+  - hparams_search: null   # an Optuna search: mulvprl-train -m hparams_search=mulvprl_sim
   - debug: null
 
+# The system's name is its experiment file's (conf/experiment/<name>.yaml, or a file of your own on
+# hydra.searchpath): it names the run directory, metrics.json's "system" and the loggers' runs.
+system: ${system_name:${hydra:runtime.choices.experiment}}
 seed: 0
 # Rerunning the same command continues an unfinished run and leaves a finished one alone;
 # resume=false discards the run directory's checkpoints and trains from scratch.
 resume: true
 # Print the results table at the end.
 report: true
+# What mulvprl-train returns, for a sweeper to optimise (conf/hparams_search/): this validation
+# metric of the final stage, at its last validation epoch (e.g. val/loss); null returns nothing.
+optimized_metric: null
 # bf16 autocast where the hardware has native bfloat16 (trainer.precision, mulvprl.precision):
 # ~2.5x faster CPU steps at 324x244, but bf16-trained quickstart models flew worse than float32
 # ones in all 4 seeds compared (docs/BENCHMARKS.md), so it is opt-in.

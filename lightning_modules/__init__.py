@@ -7,6 +7,7 @@ from mulvprl.lightning_modules.callbacks import (
     LastCheckpoint,
     ResumeState,
     RunConfig,
+    ValidationRecord,
 )
 from mulvprl.lightning_modules.contrastive import ContrastiveStage
 from mulvprl.lightning_modules.imitation import ImitationStage
@@ -25,4 +26,5 @@ __all__ = [
     "StageModule",
     "SupervisedStage",
     "TwoViewStage",
+    "ValidationRecord",
 ]

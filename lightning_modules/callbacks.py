@@ -158,3 +158,22 @@ class RunConfig(pl.Callback):
         self, trainer: pl.Trainer, pl_module: pl.LightningModule, checkpoint: dict[str, Any]
     ) -> None:
         checkpoint["mulvprl"] = {"config": self.config, "stage": self.stage}
+
+
+class ValidationRecord(pl.Callback):
+    """The stage's latest validation metrics (`val/...`), kept in its checkpoints, so that a stage
+    resumed after its last validation still has them (what `optimized_metric` is read from)."""
+
+    def __init__(self) -> None:
+        self.metrics: dict[str, float] = {}
+
+    def on_validation_end(self, trainer: pl.Trainer, pl_module: pl.LightningModule) -> None:
+        if not trainer.sanity_checking:
+            metrics = trainer.callback_metrics
+            self.metrics = {k: float(v) for k, v in metrics.items() if k.startswith("val/")}
+
+    def state_dict(self) -> dict[str, Any]:
+        return {"metrics": dict(self.metrics)}
+
+    def load_state_dict(self, state_dict: dict[str, Any]) -> None:
+        self.metrics = dict(state_dict["metrics"])

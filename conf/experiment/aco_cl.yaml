@@ -9,7 +9,6 @@ defaults:
   - /stage/two_view@stages.contrastive
   - /stage/probe@stages.head
 
-system: aco_cl
 hp: ${hparams.${data.name}}
 
 data:

@@ -8,7 +8,6 @@ defaults:
   - /temporal/gru@backbone.temporal
   - /stage/imitation@stages.train
 
-system: deepexplorer_mulvprl
 hp: ${hparams.${data.name}}
 
 data:

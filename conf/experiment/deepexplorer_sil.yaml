@@ -9,7 +9,6 @@ defaults:
   - /temporal/lstm@backbone.temporal
   - /stage/imitation@stages.train
 
-system: deepexplorer_sil
 hp: ${hparams.${data.name}}
 
 data:

@@ -7,7 +7,6 @@ defaults:
   - /temporal/last@backbone.temporal
   - /stage/supervised@stages.train
 
-system: dronet_sl
 hp: ${hparams.${data.name}}
 
 data:

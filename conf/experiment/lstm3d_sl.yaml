@@ -5,7 +5,6 @@ defaults:
   - /hparams/sl_baselines@hparams
   - /stage/supervised@stages.train
 
-system: lstm3d_sl
 hp: ${hparams.${data.name}}
 
 data:

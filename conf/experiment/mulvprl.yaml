@@ -8,7 +8,6 @@ defaults:
   - /stage/contrastive@stages.contrastive
   - /stage/head@stages.head
 
-system: mulvprl
 hp: ${hparams.${data.name}}
 
 data:

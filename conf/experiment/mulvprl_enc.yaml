@@ -7,7 +7,6 @@ defaults:
   - /temporal/last@backbone.temporal
   - /stage/supervised@stages.train
 
-system: mulvprl_enc
 hp: ${hparams.${data.name}}
 
 data:

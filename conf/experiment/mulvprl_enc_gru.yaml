@@ -6,7 +6,6 @@ defaults:
   - /backbone/prospective@backbone
   - /stage/supervised@stages.train
 
-system: mulvprl_enc_gru
 hp: ${hparams.${data.name}}
 
 data:

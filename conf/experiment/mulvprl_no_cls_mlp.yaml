@@ -4,7 +4,6 @@
 defaults:
   - mulvprl
 
-system: mulvprl_no_cls_mlp
 stages:
   head:
     module:

@@ -4,7 +4,6 @@
 defaults:
   - mulvprl
 
-system: mulvprl_no_cls_proj_cls_mlp
 backbone:
   projectors:
     coll: null

@@ -4,7 +4,6 @@
 defaults:
   - mulvprl
 
-system: mulvprl_no_reg_proj_reg_mlp
 backbone:
   projectors:
     steer: null

@@ -7,7 +7,6 @@ defaults:
   - /temporal/last@backbone.temporal
   - /stage/supervised@stages.train
 
-system: nvidia_cnn_sl
 hp: ${hparams.${data.name}}
 
 data:

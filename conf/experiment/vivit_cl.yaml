@@ -7,7 +7,6 @@ defaults:
   - /stage/two_view@stages.contrastive
   - /stage/probe@stages.head
 
-system: vivit_cl
 hp: ${hparams.${data.name}}
 
 data:

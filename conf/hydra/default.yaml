@@ -26,6 +26,8 @@ job:
         - data
         - resume
         - report
+        - optimized_metric
+        - hparams_search
         - keep_freed_memory
         - logger
         - callbacks

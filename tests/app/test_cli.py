@@ -27,6 +27,26 @@ def test_multirun_sweep_writes_one_run_per_job(tiny_sim_root: Path, tmp_path: Pa
     assert sorted(json.loads(p.read_text())["seed"] for p in runs) == [1, 2]
 
 
+def test_user_experiment_on_the_search_path_gets_its_own_run(
+    tiny_sim_root: Path, tmp_path: Path
+) -> None:
+    """A file of one's own that inherits a built-in experiment and sets no `system`."""
+    user = tmp_path / "my_conf"
+    (user / "experiment").mkdir(parents=True)
+    (user / "experiment" / "mine.yaml").write_text(
+        "# @package _global_\ndefaults:\n  - mulvprl_no_cls_mlp\n"
+    )
+    search = f"hydra.searchpath=[file://{user}]"
+    result = run_cli(tmp_path, tiny_sim_root, "debug=smoke", search, "experiment=mine")
+    assert result.returncode == 0, result.stderr[-2000:]
+    runs = tmp_path / "outputs" / "runs"
+    assert [p.name for p in runs.iterdir()] == ["mine"]
+    (metrics_path,) = (runs / "mine" / "sim").glob("*/metrics.json")
+    metrics = json.loads(metrics_path.read_text())
+    assert metrics["system"] == "mine"
+    assert "test/steer_rmse" in metrics and "test/coll_acc" not in metrics  # inherited heads
+
+
 def test_user_error_is_one_line_and_exit_status_one(tmp_path: Path) -> None:
     result = run_cli(tmp_path, tmp_path / "no-such-dataset", "debug=smoke")
     assert result.returncode == 1

@@ -11,10 +11,13 @@ import torch
 from hydra.utils import instantiate
 from shared import compose_config
 
+import mulvprl.conf
 from mulvprl.apps import train as train_app
 from mulvprl.apps.run_dir import run_slug
 from mulvprl.errors import CheckpointError, find_user_error
 
+EXPERIMENT_DIR = Path(mulvprl.conf.__file__).parent / "experiment"
+EXPERIMENTS = sorted(p.stem for p in EXPERIMENT_DIR.glob("*.yaml"))
 REQUIRED = [
     "params/total",
     "params/trainable",
@@ -39,7 +42,13 @@ def test_smoke_pipeline_writes_metrics(compose_train, tmp_path: Path) -> None:
     for stage in ("contrastive", "head"):
         assert (run_dir / stage / "last.ckpt").is_file()
         assert (run_dir / stage / "done.json").is_file()
-    assert metrics["params/trainable"] < metrics["params/total"]
+    # Stage II trains the two Linear(128, 1) heads only; the total counts the frozen backbone too.
+    assert metrics["params/trainable"] == 258
+
+
+@pytest.mark.parametrize("name", EXPERIMENTS)
+def test_every_experiment_is_named_after_its_file(name: str) -> None:
+    assert compose_config(f"experiment={name}", "data.root=/x").system == name
 
 
 def test_finished_run_is_not_retrained(compose_train, tmp_path: Path, monkeypatch) -> None:

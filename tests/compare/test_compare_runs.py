@@ -50,6 +50,16 @@ def test_unfinished_run_reports_stage_progress(tmp_path: Path) -> None:
     assert "contrastive done" in problem and "head started (last.ckpt, no done.json)" in problem
 
 
+def test_unfinished_run_is_named_after_its_experiment_file(tmp_path: Path) -> None:
+    """The saved config keeps `system` as the interpolation train.yaml derives it with."""
+    derived = "${system_name:${hydra:runtime.choices.experiment}}"
+    path = write_run(tmp_path / "run", system=derived, done=("contrastive",))
+    hydra_file = path / ".hydra" / "hydra.yaml"
+    choices = "  runtime:\n    choices:\n      experiment: mine/ablation\n"
+    hydra_file.write_text(hydra_file.read_text() + choices)
+    assert load_run(path).system == "mine-ablation"
+
+
 def test_run_that_never_started_a_stage(tmp_path: Path) -> None:
     run = load_run(write_run(tmp_path / "run", done=()))
     assert "contrastive not started, head not started" in run.describe_problem()

@@ -4,15 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from hydra import compose, initialize_config_module
-from omegaconf import DictConfig
-from shared import TINY_SIZE
-
-
-def compose_app(name: str, *overrides: str) -> DictConfig:
-    """Compose the real conf/<name>.yaml with `overrides`."""
-    with initialize_config_module(version_base="1.3", config_module="mulvprl.conf"):
-        return compose(name, overrides=list(overrides))
+from shared import TINY_SIZE, compose_app
 
 
 def train_tiny(tiny_sim_root: Path, tmp: Path, *overrides: str) -> dict:

@@ -34,7 +34,7 @@ from mulvprl.evaluation import (
     steering_histogram,
     write_predictions_csv,
 )
-from mulvprl.models import count_parameters
+from mulvprl.models import count_parameters, trainable_parameters
 
 PREDICTIONS_FILE = "predictions.csv"
 PICTURES = (
@@ -113,7 +113,7 @@ def run_eval(cfg: DictConfig) -> dict[str, Any]:
         "trained_on": run_config.data.name,
         "precision": str(precision),
         "params/total": count_parameters(trained.module, keras_style=True),
-        "params/trainable": count_parameters(trained.module, keras_style=False),
+        "params/trainable": trainable_parameters(trained.module),
         **metrics_record(evaluation, epsilons),
     }
     write_json_atomic(out_dir / METRICS_FILE, metrics)

@@ -19,6 +19,7 @@ from typing import IO, Any
 import torch
 from omegaconf import OmegaConf
 
+from mulvprl.compare.runs import system_name
 from mulvprl.errors import MulvprlError
 from mulvprl.precision import auto_precision
 
@@ -44,12 +45,23 @@ def run_slug(override_dirname: str) -> str:
     return slug
 
 
+def sqlite_url(path: str) -> str:
+    """`sqlite:///<absolute path>` of a database file, its folder created (SQLite does not)."""
+    file = Path(path).resolve()
+    file.parent.mkdir(parents=True, exist_ok=True)
+    return f"sqlite:///{file}"
+
+
 def register_resolvers() -> None:
+    if not OmegaConf.has_resolver("system_name"):
+        OmegaConf.register_new_resolver("system_name", system_name)
     if not OmegaConf.has_resolver("run_slug"):
         OmegaConf.register_new_resolver("run_slug", run_slug)
     if not OmegaConf.has_resolver("abspath"):
         # Absolute paths in a run's saved config: its checkpoints work from any directory.
         OmegaConf.register_new_resolver("abspath", lambda p: str(Path(p).resolve()))
+    if not OmegaConf.has_resolver("sqlite_url"):
+        OmegaConf.register_new_resolver("sqlite_url", sqlite_url)
     if not OmegaConf.has_resolver("auto_precision"):
         OmegaConf.register_new_resolver("auto_precision", auto_precision)
 

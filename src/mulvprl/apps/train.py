@@ -2,6 +2,8 @@
 
 The run directory is deterministic (see conf/hydra/default.yaml): rerunning the same command
 continues from the unfinished stage's last.ckpt; a finished run only says where its results are.
+`main` returns the final stage's validation metric named by `optimized_metric`, for a sweeper
+(conf/hparams_search/).
 """
 
 from __future__ import annotations
@@ -43,10 +45,16 @@ from mulvprl.apps.run_dir import (
     run_lock,
     write_json_atomic,
 )
-from mulvprl.errors import exit_on_user_error
-from mulvprl.lightning_modules import AtomicCheckpointIO, BestCheckpoint, ResumeState, RunConfig
+from mulvprl.errors import MulvprlError, exit_on_user_error
+from mulvprl.lightning_modules import (
+    AtomicCheckpointIO,
+    BestCheckpoint,
+    ResumeState,
+    RunConfig,
+    ValidationRecord,
+)
 from mulvprl.memory import GIB, estimate, plan_checkpointing
-from mulvprl.models import count_parameters
+from mulvprl.models import count_parameters, trainable_parameters
 
 log = logging.getLogger(__name__)
 register_resolvers()
@@ -73,6 +81,7 @@ def build_callbacks(
     monitor: str,
     mode: str,
     config: dict[str, Any],
+    record: ValidationRecord,
     summary: bool = False,
 ) -> list[pl.Callback]:
     callbacks: list[pl.Callback] = [StageSummary(stage)] if summary else []
@@ -89,7 +98,7 @@ def build_callbacks(
     callbacks.sort(
         key=lambda c: not isinstance(c, pl.callbacks.ModelCheckpoint) or c.monitor is None
     )
-    return [*callbacks, ResumeState(), RunConfig(config, stage)]
+    return [*callbacks, ResumeState(), RunConfig(config, stage), record]
 
 
 def fit_in_memory(
@@ -105,7 +114,7 @@ def fit_in_memory(
     if not isinstance(trainer.accelerator, CPUAccelerator):
         return
     data = cfg.data
-    height, width = (int(v) for v in data.image_size)
+    height, width = datamodule.image_size
     cache = datamodule.frame_cache_bytes() if hasattr(datamodule, "frame_cache_bytes") else 0
     estimated = estimate(
         module, data.batch_size, data.history + 1, (height, width), data.future, cache
@@ -178,6 +187,7 @@ def train(cfg: DictConfig, run_dir: Path, timer: PhaseTimer | None = None) -> di
         for logger in loggers:
             logger.log_hyperparams(config)
         trainer_cfg = stage_trainer_config(cfg, stage_cfg)
+        record = ValidationRecord()
         trainer = instantiate(
             trainer_cfg,
             default_root_dir=str(stage_dir),
@@ -188,6 +198,7 @@ def train(cfg: DictConfig, run_dir: Path, timer: PhaseTimer | None = None) -> di
                 stage_cfg.monitor,
                 stage_cfg.get("mode", "min"),
                 config,
+                record,
                 summary=bool(trainer_cfg.get("enable_model_summary", True)),
             ),
             logger=loggers or False,
@@ -203,7 +214,8 @@ def train(cfg: DictConfig, run_dir: Path, timer: PhaseTimer | None = None) -> di
                 timer.phases.append((name, "  of which features", precompute))
             best[name] = stable_best(trainer.checkpoint_callback.best_model_path, stage_dir)
             if is_main:
-                write_json_atomic(stage_dir / STAGE_DONE_FILE, {"best_checkpoint": best[name]})
+                done = {"best_checkpoint": best[name], "validation": record.metrics}
+                write_json_atomic(stage_dir / STAGE_DONE_FILE, done)
         if name != final:
             finish_loggers(trainer.loggers)
 
@@ -213,7 +225,7 @@ def train(cfg: DictConfig, run_dir: Path, timer: PhaseTimer | None = None) -> di
     metrics = {
         **run_info,
         "params/total": count_parameters(module, keras_style=True),
-        "params/trainable": count_parameters(module, keras_style=False),
+        "params/trainable": trainable_parameters(module),
         "checkpoints": best,
         **{k: float(v) for k, v in sorted(results.items())},
     }
@@ -239,19 +251,45 @@ def locked_train(
             raise
 
 
+def optimized_value(cfg: DictConfig, run_dir: Path) -> float | None:
+    """The final stage's last validation value of `cfg.optimized_metric` (None when unset), as
+    its done.json stores it: the same for a run just trained, resumed or finished long ago."""
+    name = cfg.get("optimized_metric")
+    if name is None:
+        return None
+    done_path = run_dir / list(cfg.stages)[-1] / STAGE_DONE_FILE
+    stored = (read_json(done_path) or {}).get("validation")
+    if stored is None:
+        raise MulvprlError(
+            f"{done_path}: no validation metrics stored (a run of an older mulvprl, or one not "
+            "finished); resume=false trains it again"
+        )
+    if name not in stored:
+        raise MulvprlError(
+            f"optimized_metric={name}: not a validation metric of the final stage "
+            f"(expected one of {', '.join(sorted(stored)) or 'none: it was never validated'})"
+        )
+    return float(stored[name])
+
+
 @hydra_app("train")
-def main(cfg: DictConfig) -> None:
+def main(cfg: DictConfig) -> float | None:
     route_lightning_logs()
     hydra_cfg = HydraConfig.get()
     run_dir = Path(hydra_cfg.runtime.output_dir)
     log_file = f"{hydra_cfg.job.name}.log"
     timer = PhaseTimer()
+
+    def train_and_measure() -> tuple[dict[str, Any], float | None]:
+        metrics = locked_train(cfg, run_dir, timer, log_file)
+        return metrics, optimized_value(cfg, run_dir) if rank_zero_only.rank == 0 else None
+
     if hydra_cfg.mode == RunMode.MULTIRUN:
         # Let Hydra record a failure and go on with the other jobs (SweepReport lists them).
-        metrics = locked_train(cfg, run_dir, timer, log_file)
+        metrics, value = train_and_measure()
     else:
         with exit_on_user_error():
-            metrics = locked_train(cfg, run_dir, timer, log_file)
+            metrics, value = train_and_measure()
     if cfg.report and rank_zero_only.rank == 0:
         print_results(metrics, run_dir)
         if timer.phases:
@@ -259,6 +297,7 @@ def main(cfg: DictConfig) -> None:
         checkpoints = metrics.get("checkpoints") or {}
         if checkpoints:
             print("\n".join(next_steps(run_dir, checkpoints, list(cfg.stages)[-1])))
+    return value
 
 
 if __name__ == "__main__":

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,6 +29,15 @@ FINISHED, UNFINISHED, CORRUPT = "finished", "unfinished", "corrupt"
 
 # Overrides that pick the group (system, data) or the seed never make two runs different variants.
 GROUPING_KEYS = frozenset({"experiment", "system", "data", "data.name", "seed"})
+
+
+def system_name(experiment: str | None) -> str:
+    """A system's name: the name of its experiment file (the choice `experiment=NAME`), so that an
+    experiment inheriting another one still names its own runs; a `/` of a choice in a
+    subfolder becomes `-` (a folder name)."""
+    if not experiment:
+        raise MulvprlError("experiment: none chosen (expected experiment=NAME)")
+    return re.sub(r"[^A-Za-z0-9._=+-]+", "-", str(experiment)).strip("-")
 
 
 @dataclass(frozen=True)
@@ -118,7 +128,7 @@ def load_run(path: Path) -> Run | None:
     if not isinstance(config, Mapping) or "system" not in config:
         return None
     data = config.get("data")
-    system = str(config["system"])
+    system = _system(path, config["system"])
     data_name = str(data.get("name", UNKNOWN)) if isinstance(data, Mapping) else UNKNOWN
     seed = _as_seed(config.get("seed"))
     metrics, status, error = _load_metrics(path / METRICS_FILE)
@@ -133,6 +143,18 @@ def load_run(path: Path) -> Run | None:
 def _load_yaml(path: Path) -> Any:
     # Hydra's saved config keeps its interpolations (${...}); they are read, not resolved.
     return OmegaConf.to_container(OmegaConf.load(path), resolve=False)
+
+
+def _system(path: Path, saved: Any) -> str:
+    """The saved `system`, or where it is derived (`${system_name:...}`) the experiment chosen in
+    `.hydra/hydra.yaml`; a run without metrics.json has no resolved name elsewhere."""
+    if not (isinstance(saved, str) and "${" in saved):
+        return str(saved)
+    try:
+        hydra = _load_yaml(path / HYDRA_FILE)
+        return system_name(hydra["hydra"]["runtime"]["choices"]["experiment"])
+    except Exception:  # a damaged bookkeeping file only costs the name
+        return UNKNOWN
 
 
 def _as_seed(value: Any) -> int | None:
