@@ -58,6 +58,7 @@ def measure(system: str, data: str, steps: int, max_gb: float, overrides: list[s
 
     import mulvprl.apps  # noqa: F401  (registers the config resolvers)
     from mulvprl.allocator import keep_freed_memory, return_freed_memory
+    from mulvprl.datamodules import data_preprocess
     from mulvprl.memory import MemoryBudgetError, estimate, plan_checkpointing, probe_batch
 
     with initialize_config_module(version_base="1.3", config_module="mulvprl.conf"):
@@ -68,7 +69,7 @@ def measure(system: str, data: str, steps: int, max_gb: float, overrides: list[s
     stage = next(iter(cfg.stages))
     module = instantiate(cfg.stages[stage].module)
     d = cfg.data
-    size = tuple(int(v) for v in d.image_size)
+    size = data_preprocess(d).output_size
     frames = d.history + 1
     row = {"system": system, "data": data, "stage": stage, "batch": d.batch_size}
     row |= {"frames_per_batch": d.batch_size * (frames + int(d.future)), "image": list(size)}

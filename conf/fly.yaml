@@ -5,6 +5,8 @@
 defaults:
   - _self_
   - paths: default
+  # The references (expert, straight) fly at the frame size the simulator's data config trains at.
+  - data@reference_data: sim
 
 policy: model       # model (needs ckpt) | expert (upper bound) | straight (lower bound)
 ckpt: null          # a .ckpt written by mulvprl-train
@@ -23,7 +25,7 @@ limits:
   max_time_s: 600.0
   trap_time_s: 20.0     # trapped: less than trap_progress_m along the free space in this time
   trap_progress_m: 0.5
-camera:             # null size: the policy's training frame size (references: 128x96)
+camera:             # null size: the policy's training frame size (references: reference_data's)
   width: null
   height: null
   noise_std: 2.0

@@ -3,7 +3,7 @@
 from .datamodule import NavigationDataModule
 from .frame_cache import FrameCache, open_frame_cache
 from .layout import Trajectory, read_experiment, read_split
-from .preprocess import Preprocess
+from .preprocess import Preprocess, data_preprocess
 from .sampling import SeededBatchSampler
 from .windows import SequenceDataset, collate
 
@@ -15,6 +15,7 @@ __all__ = [
     "SequenceDataset",
     "Trajectory",
     "collate",
+    "data_preprocess",
     "open_frame_cache",
     "read_experiment",
     "read_split",

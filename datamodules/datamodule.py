@@ -2,15 +2,16 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 
 import lightning as L
 import numpy as np
 import torch
+from lightning.fabric.utilities.apply_func import move_data_to_device
 from torch.utils.data import DataLoader, DistributedSampler
 
-from mulvprl.errors import DatasetError, MulvprlError
+from mulvprl.errors import DatasetError
 from mulvprl.tasks import COLL, SPLITS, STEER, TESTING, TRAINING, VALIDATION
 
 from .frame_cache import open_frame_cache
@@ -55,18 +56,10 @@ class NavigationDataModule(L.LightningDataModule):
         seed: int = 0,
         cache_dir: str | None = None,
         simulate: Mapping | None = None,
-        image_size: Sequence[int] | None = None,
     ) -> None:
         super().__init__()
         self.root, self.name = Path(root), name
-        self.preprocess = Preprocess(
-            int(width), int(height), None if crop is None else tuple(int(c) for c in crop)
-        )
-        if image_size is not None and tuple(image_size) != self.preprocess.output_size:
-            raise MulvprlError(
-                f"image_size={list(image_size)}: the preprocessing gives (H, W)="
-                f"{list(self.preprocess.output_size)}"
-            )
+        self.preprocess = Preprocess(width, height, crop)
         self.history, self.step, self.future, self.start = history, step, future, start
         self.batch_size = batch_size
         self.eval_batch_size = eval_batch_size or batch_size
@@ -155,11 +148,24 @@ class NavigationDataModule(L.LightningDataModule):
     def predict_dataloader(self) -> DataLoader:
         return self._eval_loader(TESTING)
 
-    def sequential_loader(self, split: str) -> DataLoader:
+    def float_batches(
+        self, split: str, device: torch.device | str = "cpu"
+    ) -> Iterator[dict[str, torch.Tensor]]:
         """Every sample of `split` once, in dataset order (mirrored copies included for training),
-        on every rank: what stage II computes its frozen features from."""
+        as float batches on `device`, on every rank: what evaluation, export and stage II's
+        frozen-feature cache read. For validation and testing these are the batches of a
+        single-process `trainer.validate` / `trainer.test`.
+
+        Outside a Trainer the data are prepared first (the simulator's recording, frame caches),
+        as `Trainer.fit` would; that happens now, not at the first batch.
+        """
+        if self.trainer is None:
+            self.prepare_data()
         kwargs = self._loader_kwargs() | {"persistent_workers": False}
-        return DataLoader(self._dataset(split), batch_size=self.eval_batch_size, **kwargs)
+        loader = DataLoader(self._dataset(split), batch_size=self.eval_batch_size, **kwargs)
+        return (
+            self.on_after_batch_transfer(move_data_to_device(batch, device), 0) for batch in loader
+        )
 
     def on_after_batch_transfer(self, batch: dict, dataloader_idx: int) -> dict:
         for key in ("frames", "future"):

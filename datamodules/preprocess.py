@@ -1,10 +1,16 @@
-"""Per-dataset image preprocessing: greyscale, INTER_AREA resize, optional crop (SPEC §4)."""
+"""Per-dataset image preprocessing: greyscale, INTER_AREA resize, optional crop (SPEC §4).
+
+A data config's `width`, `height` and `crop` are the one source of the frames' size: the
+datamodule, the networks' input size (`${input_size:${data}}` in the model configs), evaluation,
+export and flight all derive it through `data_preprocess`.
+"""
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import cv2
 import numpy as np
@@ -23,9 +29,14 @@ class Preprocess:
 
     width: int
     height: int
-    crop: tuple[int, int, int, int] | None = None
+    crop: Sequence[int] | None = None
 
     def __post_init__(self) -> None:
+        # Config values arrive as any int-likes and sequences (OmegaConf's ListConfig).
+        object.__setattr__(self, "width", int(self.width))
+        object.__setattr__(self, "height", int(self.height))
+        if self.crop is not None:
+            object.__setattr__(self, "crop", tuple(int(c) for c in self.crop))
         if self.width < 1 or self.height < 1:
             raise MulvprlError(f"width/height: got {self.width}x{self.height} (expected > 0)")
         if self.crop is not None:
@@ -92,6 +103,15 @@ class Preprocess:
     def _load(self, path: Path) -> tuple[tuple[int, int], np.ndarray]:
         raw = self.decode(path)
         return raw.shape, self.apply(raw)
+
+
+def data_preprocess(data: Mapping[str, Any]) -> Preprocess:
+    """The preprocessing a data config describes (its `width`, `height`, `crop`); its
+    `output_size` is the (H, W) the networks are built for."""
+    try:
+        return Preprocess(data["width"], data["height"], data.get("crop"))
+    except (KeyError, TypeError, ValueError) as error:
+        raise MulvprlError(f"data: width, height or crop missing or invalid ({error})") from None
 
 
 def _wh(shape: tuple[int, int]) -> str:

@@ -172,20 +172,18 @@ class SupervisedStage(PolicyStage):
 
     def precompute_train_features(self) -> None:
         """Fill the training cache in one pass over the training set in dataset order, where the
-        datamodule offers one (`sequential_loader`); otherwise it fills batch by batch.
+        datamodule offers one (`float_batches`); otherwise it fills batch by batch.
 
         One pass in a fixed order gives every sample the same features in an uninterrupted and in
         a resumed run (exact resume), and no epoch meets a sample not stored yet (drop_last leaves
         out different samples each epoch)."""
         datamodule = getattr(self.trainer, "datamodule", None)
-        if not hasattr(datamodule, "sequential_loader"):
+        if not hasattr(datamodule, "float_batches"):
             return
         cache = self.feature_caches["train"]
         start = time.perf_counter()
         with torch.no_grad(), self.trainer.precision_plugin.forward_context():
-            for batch in datamodule.sequential_loader("training"):
-                batch = self.transfer_batch_to_device(batch, self.device, 0)
-                batch = datamodule.on_after_batch_transfer(batch, 0)
+            for batch in datamodule.float_batches("training", self.device):
                 cache.lookup(batch["sample"], partial(self.backbone_features, batch["frames"]))
         # Reported by mulvprl-train with its phase timings.
         self.precompute_seconds = time.perf_counter() - start

@@ -7,7 +7,6 @@ simulate: null
 width: 320
 height: 240
 crop: [40, 240, 60, 260]
-image_size: [200, 200]
 history: 3
 step: 2
 future: true

@@ -6,7 +6,6 @@ simulate: null
 width: 324
 height: 244
 crop: null
-image_size: ["${data.height}", "${data.width}"]
 history: 3
 step: 2
 future: true

@@ -12,7 +12,6 @@ simulate:
 width: 128
 height: 96
 crop: null
-image_size: ["${data.height}", "${data.width}"]
 # Sequence windows [t-kn, ..., t] (+ t+n); experiments set these.
 history: 3
 step: 2

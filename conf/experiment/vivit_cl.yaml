@@ -18,7 +18,7 @@ backbone:
   _target_: mulvprl.models.ContrastiveEncoder
   sequence_encoder:
     _target_: mulvprl.models.FactorisedViViT
-    input_size: ${data.image_size}
+    input_size: ${input_size:${data}}
     num_frames: 4  # at least data.history + 1
     patch_size: 16
     dim: 64

@@ -44,6 +44,14 @@ def test_trained_policy_flies_and_writes_its_files(tiny_ckpt: Path, tmp_path: Pa
         assert (tmp_path / name).stat().st_size > 0
 
 
+def test_references_fly_at_the_simulator_data_configs_size(tmp_path: Path) -> None:
+    cfg = fly_config("policy=straight", "limits.max_time_s=0.3")
+    assert (cfg.reference_data.width, cfg.reference_data.height) == (128, 96)  # conf/data/sim
+    small = fly_config("policy=straight", "limits.max_time_s=0.3", "reference_data.width=32")
+    run_flight(small, tmp_path)
+    assert json.loads((tmp_path / "flight.json").read_text())["camera"] == [32, 96]
+
+
 def test_reference_flights_are_read_by_compare(tmp_path: Path) -> None:
     for seed in (0, 1):
         cfg = fly_config(

@@ -5,7 +5,7 @@ from hydra.utils import instantiate
 from omegaconf import OmegaConf
 from omegaconf.errors import MissingMandatoryValue
 
-from mulvprl.datamodules import NavigationDataModule
+from mulvprl.datamodules import NavigationDataModule, data_preprocess
 
 CONF = Path(__file__).resolve().parents[2] / "conf" / "data"
 
@@ -29,7 +29,7 @@ def test_each_dataset_config_instantiates_its_preprocessing(
     cfg = _compose(name, tmp_path, root=str(tmp_path / "DIR"))
     dm = instantiate(cfg.data)
     assert isinstance(dm, NavigationDataModule)
-    assert dm.image_size == size == tuple(cfg.data.image_size)
+    assert dm.image_size == size == data_preprocess(cfg.data).output_size
     assert (dm.batch_size, dm.seed, dm.name) == (batch, 7, name)
     assert (dm.history, dm.step, dm.future, dm.start) == (3, 2, True, "skip")
     assert dm.cache_dir == tmp_path / "c"

@@ -9,7 +9,7 @@ from layout_fixtures import COLL_A, STEER_A, STEER_B, write_dataset
 
 import mulvprl.sim
 from mulvprl.datamodules import NavigationDataModule
-from mulvprl.errors import DatasetError, MulvprlError
+from mulvprl.errors import DatasetError
 from mulvprl.tasks import COLL, STEER
 
 
@@ -89,15 +89,6 @@ def test_fixed_ratio_reaches_the_train_loader(dataset_root: Path, tmp_path: Path
 def test_image_size_and_dronet_crop(dataset_root: Path, tmp_path: Path) -> None:
     dm = _dm(dataset_root, tmp_path, width=320, height=240, crop=[40, 240, 60, 260])
     assert dm.image_size == (200, 200)
-    with pytest.raises(MulvprlError, match=r"image_size=\[240, 320\]: the preprocessing gives"):
-        _dm(
-            dataset_root,
-            tmp_path,
-            width=320,
-            height=240,
-            crop=[40, 240, 60, 260],
-            image_size=[240, 320],
-        )
 
 
 def test_batch_larger_than_the_training_split(dataset_root: Path, tmp_path: Path) -> None:

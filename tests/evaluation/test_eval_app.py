@@ -43,6 +43,23 @@ def test_eval_reproduces_the_runs_test_metrics_exactly(trained_run, compose_eval
     assert on_disk["references"]["coll_majority"] in (0, 1)
 
 
+def test_a_bf16_run_is_evaluated_in_its_own_precision(tiny_sim_root: Path, tmp_path: Path) -> None:
+    """Lightning's precision plugin for the run's trainer.precision: the same numbers as its test,
+    and not those of float32."""
+    run = train_tiny(
+        tiny_sim_root, tmp_path, "trainer.precision=bf16-mixed", "stages.head.trainer.max_epochs=1"
+    )
+    base = [f"ckpt={run['ckpt']}", "device=cpu", "maps=[]", "pictures=false"]
+    same = eval_app.run_eval(compose_app("eval", *base, f"out_dir={tmp_path / 'bf16'}"))
+    fp32 = eval_app.run_eval(
+        compose_app("eval", *base, f"out_dir={tmp_path / 'fp32'}", "precision=32-true")
+    )
+    assert same["precision"] == "bf16-mixed"
+    test_keys = [k for k in run["metrics"] if k.startswith("test/")]
+    assert all(same[k] == run["metrics"][k] for k in test_keys)
+    assert fp32["test/steer_rmse"] != run["metrics"]["test/steer_rmse"]
+
+
 def test_predictions_csv_has_one_row_per_test_sample(trained_run, compose_eval) -> None:
     cfg = compose_eval("maps=[]", "pictures=false")
     eval_app.run_eval(cfg)

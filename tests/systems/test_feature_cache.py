@@ -128,7 +128,7 @@ def stage_two(cache_features: bool, in_features: int = 128) -> SupervisedStage:
 
 
 def fit(cache_features: bool, epochs: int = 3) -> SupervisedStage:
-    """Plain DataLoaders (no `sequential_loader`): the cache fills batch by batch."""
+    """Plain DataLoaders (no `float_batches`): the cache fills batch by batch."""
     stage = stage_two(cache_features)
     loader = partial(DataLoader, Sequences(), batch_size=BATCH, num_workers=0)
     trainer(epochs).fit(

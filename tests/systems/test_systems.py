@@ -43,6 +43,20 @@ def test_composition_and_params_at_hdin_resolution(name: str) -> None:
         assert count_parameters(module) == pytest.approx(system.paper_params, rel=0.10)
 
 
+@pytest.mark.parametrize(
+    ("overrides", "size"),
+    [
+        (("data=hdin",), [244, 324]),
+        (("data=dronet",), [200, 200]),  # the 200x200 crop of 320x240
+        (("data=sim", "data.width=64", "data.height=48"), [48, 64]),
+    ],
+)
+def test_networks_are_built_for_the_data_configs_frames(overrides, size: list[int]) -> None:
+    cfg = compose_config("experiment=mulvprl", "data.root=/x", *overrides)
+    assert list(cfg.backbone.encoder.input_size) == size
+    assert list(instantiate(cfg.data).image_size) == size
+
+
 def test_dronet_matches_its_keras_model_at_200x200() -> None:
     _, module = final_module("dronet_sl", "data=dronet")
     assert count_parameters(module) == 321_634
@@ -139,7 +153,7 @@ def test_smoke_pipeline_writes_metrics(compose_train, tmp_path: Path, name: str)
 
 # The HDIN and DroNet configs on a folder in their layout (the tiny simulator dataset, at its own
 # size: DroNet's 320×240 crop would not fit a 64×48 frame).
-LAYOUTS = {"hdin": (), "dronet": ("data.crop=null", "data.image_size=[48,64]")}
+LAYOUTS = {"hdin": (), "dronet": ("data.crop=null",)}
 
 
 @pytest.mark.slow

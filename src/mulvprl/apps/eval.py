@@ -23,6 +23,7 @@ from mulvprl.apps.checkpoints import load_trained
 from mulvprl.apps.cli import hydra_app
 from mulvprl.apps.loggers import LogJob, build_loggers, finish_loggers
 from mulvprl.apps.run_dir import METRICS_FILE, register_resolvers, write_json_atomic
+from mulvprl.datamodules import data_preprocess
 from mulvprl.errors import MulvprlError, exit_on_user_error
 from mulvprl.evaluation import (
     MissingExtraError,
@@ -89,8 +90,8 @@ def run_eval(cfg: DictConfig) -> dict[str, Any]:
     trained = load_trained(cfg.ckpt)
     run_config = trained.config
     datamodule = instantiate(data_config(cfg, run_config))
-    trained_size = run_config.data.get("image_size")
-    if trained_size is not None and tuple(datamodule.image_size) != tuple(trained_size):
+    trained_size = data_preprocess(run_config.data).output_size
+    if datamodule.image_size != trained_size:
         raise MulvprlError(
             f"data: frames are (H, W)={list(datamodule.image_size)} but {cfg.ckpt} was trained "
             f"on {list(trained_size)} (set data.width / data.height)"

@@ -57,11 +57,7 @@ def split_batches(config: DictConfig, split: str) -> Iterator[dict[str, torch.Te
     datamodule = instantiate(config.data, num_workers=0)
     if not Path(datamodule.root).is_dir():
         raise MulvprlError(f"data.root={datamodule.root}: the run's dataset is not on this machine")
-    datamodule.prepare_data()
-    datamodule.setup("test" if split == "testing" else "validate")
-    loader = datamodule.test_dataloader() if split == "testing" else datamodule.val_dataloader()
-    for batch in loader:
-        yield datamodule.on_after_batch_transfer(batch, 0)
+    return datamodule.float_batches(split)
 
 
 def windows(config: DictConfig, split: str, n: int) -> list[np.ndarray]:

@@ -41,7 +41,6 @@ from mulvprl.sim import Camera, named_world
 log = logging.getLogger(__name__)
 REFERENCES = ("expert", "straight")
 POLICIES = ("model", *REFERENCES)
-REFERENCE_SIZE = (128, 96)  # width, height of the camera when a reference flies
 # `mulvprl-compare outputs/flights --metrics ...` with these gives the Table-7 analogue
 TABLE_METRICS = (
     "flight/path_length_m",
@@ -77,10 +76,11 @@ def build_pilot(cfg: DictConfig, world_name: str) -> tuple[Pilot, str, tuple[int
     """(pilot, system name, native camera size (W, H), streams?) for `policy` / `ckpt`."""
     if cfg.policy not in POLICIES:
         raise MulvprlError(f"policy={cfg.policy}: expected one of {', '.join(POLICIES)}")
+    reference_size = (int(cfg.reference_data.width), int(cfg.reference_data.height))
     if cfg.policy == "expert":
-        return ExpertReference(named_world(world_name)), "expert", REFERENCE_SIZE, False
+        return ExpertReference(named_world(world_name)), "expert", reference_size, False
     if cfg.policy == "straight":
-        return StraightReference(), "straight", REFERENCE_SIZE, False
+        return StraightReference(), "straight", reference_size, False
     if not cfg.ckpt:
         raise MulvprlError("ckpt: required with policy=model (or use policy=expert|straight)")
     loaded = load_policy(cfg.ckpt, cfg.coll_ckpt, cfg.warmup, cfg.streaming)

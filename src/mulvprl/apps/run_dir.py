@@ -20,6 +20,7 @@ import torch
 from omegaconf import OmegaConf
 
 from mulvprl.compare.runs import system_name
+from mulvprl.datamodules import data_preprocess
 from mulvprl.errors import MulvprlError
 from mulvprl.precision import auto_precision
 
@@ -60,6 +61,12 @@ def register_resolvers() -> None:
     if not OmegaConf.has_resolver("abspath"):
         # Absolute paths in a run's saved config: its checkpoints work from any directory.
         OmegaConf.register_new_resolver("abspath", lambda p: str(Path(p).resolve()))
+    if not OmegaConf.has_resolver("input_size"):
+        # The networks' input (H, W), from the data config's width, height and crop; a ListConfig,
+        # which OmegaConf.resolve (in instantiate) can put in place of the interpolation.
+        OmegaConf.register_new_resolver(
+            "input_size", lambda data: OmegaConf.create(list(data_preprocess(data).output_size))
+        )
     if not OmegaConf.has_resolver("sqlite_url"):
         OmegaConf.register_new_resolver("sqlite_url", sqlite_url)
     if not OmegaConf.has_resolver("auto_precision"):

@@ -10,7 +10,7 @@ from typing import Any
 from torch import nn
 
 from mulvprl.control.streaming import CombinedPolicy, StreamingPolicy
-from mulvprl.datamodules.preprocess import Preprocess
+from mulvprl.datamodules.preprocess import data_preprocess
 from mulvprl.errors import MulvprlError
 
 
@@ -44,12 +44,8 @@ def policy_from_trained(
 ) -> StreamingPolicy:
     """The streaming policy of a trained system, from its run config's `data` node (frame size,
     crop, history, step), so it sees frames exactly as its training data were made."""
+    preprocess = data_preprocess(data)
     try:
-        width, height = int(data["width"]), int(data["height"])
-        crop = data.get("crop")
-        preprocess = Preprocess(
-            width, height, None if crop is None else tuple(int(c) for c in crop)
-        )
         history, step = int(data["history"]), int(data["step"])
     except (KeyError, TypeError) as error:
         raise MulvprlError(f"run config data: missing or invalid key ({error})") from None

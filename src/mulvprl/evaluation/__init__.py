@@ -8,7 +8,7 @@ from mulvprl.evaluation.predict import (
     Evaluation,
     SplitPredictions,
     evaluate,
-    precision_context,
+    precision_plugin,
 )
 from mulvprl.evaluation.records import metrics_record, write_predictions_csv
 
@@ -22,7 +22,7 @@ __all__ = [
     "embed_2d",
     "evaluate",
     "metrics_record",
-    "precision_context",
+    "precision_plugin",
     "representation_map",
     "steering_curves",
     "steering_histogram",

@@ -1,18 +1,21 @@
 """One pass of a trained system over a split: per-sample predictions, representations, metrics.
 
-The pass mirrors Lightning's test loop (same loader, same batch transfer, same precision context,
-same `NavigationMetrics` updated batch by batch), so the numbers equal those of `trainer.test`.
+The pass mirrors Lightning's test loop (the same batches and batch transfer, Lightning's precision
+plugin for the run's trainer precision, the same `NavigationMetrics` updated batch by batch), so
+the numbers equal those of `trainer.test`.
 """
 
 from __future__ import annotations
 
-from contextlib import AbstractContextManager, nullcontext
+import logging
 from dataclasses import dataclass, field
 
 import numpy as np
 import torch
 import torchmetrics as tm
-from lightning.pytorch import LightningModule
+from lightning.fabric.utilities.exceptions import MisconfigurationException
+from lightning.pytorch import LightningModule, Trainer
+from lightning.pytorch.plugins.precision import Precision
 
 from mulvprl.datamodules import NavigationDataModule, read_split
 from mulvprl.errors import MulvprlError
@@ -21,8 +24,6 @@ from mulvprl.tasks import COLL, STEER, TESTING, VALIDATION
 
 EVAL_SPLITS = (TESTING, VALIDATION)
 DEFAULT_EPSILONS = (0.05, 0.1, 0.2)
-_AUTOCAST = {"bf16-mixed": torch.bfloat16, "16-mixed": torch.float16}
-_FULL = ("32-true", "32", "64-true", "64")
 
 
 @dataclass
@@ -58,16 +59,27 @@ class Evaluation:
     references: dict[str, float]
 
 
-def precision_context(precision: str | int, device: torch.device) -> AbstractContextManager:
-    """The autocast Lightning's precision plugin wraps a test step in, for a trainer precision."""
-    precision = str(precision)
-    if precision in _FULL:
-        return nullcontext()
-    if precision in _AUTOCAST:
-        return torch.autocast(device.type, dtype=_AUTOCAST[precision])
-    raise MulvprlError(
-        f"precision={precision!r}: expected one of {[*_FULL, *_AUTOCAST]} (a mixed or full setting)"
-    )
+def precision_plugin(precision: str | int, device: torch.device) -> Precision:
+    """Lightning's precision plugin for a trainer precision on `device`, built by a Trainer (so
+    "16-mixed" on a CPU becomes bf16 as in training); an unknown setting is a one-line error."""
+    lightning_log = logging.getLogger("lightning.pytorch")
+    level = lightning_log.level
+    lightning_log.setLevel(logging.WARNING)  # not the Trainer's "GPU available: ..." lines
+    try:
+        trainer = Trainer(
+            accelerator=device.type,
+            devices=1,
+            precision=precision,
+            logger=False,
+            enable_checkpointing=False,
+            enable_progress_bar=False,
+            enable_model_summary=False,
+        )
+    except (ValueError, MisconfigurationException) as error:
+        raise MulvprlError(f"precision={precision!r}: {str(error).splitlines()[0]}") from None
+    finally:
+        lightning_log.setLevel(level)
+    return trainer.precision_plugin
 
 
 def evaluate(
@@ -86,12 +98,11 @@ def evaluate(
     if split not in EVAL_SPLITS:
         raise MulvprlError(f"split={split!r}: expected one of {list(EVAL_SPLITS)}")
     device = torch.device(device)
-    datamodule.prepare_data()
-    datamodule.setup("test" if split == TESTING else "validate")
-    loader = datamodule.test_dataloader() if split == TESTING else datamodule.val_dataloader()
+    plugin = precision_plugin(precision, device)
+    batches_of_split = datamodule.float_batches(split, device)
     references = datamodule.train_label_stats()
 
-    module = module.to(device).eval()
+    module = plugin.convert_module(module.to(device)).eval()
     batches: list[dict[str, torch.Tensor]] = []
     captured: list[dict[str, torch.Tensor]] = []
     hook = _capture_projections(module, captured)
@@ -99,10 +110,9 @@ def evaluate(
     confusion = tm.classification.BinaryConfusionMatrix().to(device)
     try:
         with torch.no_grad():
-            for batch in loader:
-                batch = {k: v.to(device) for k, v in batch.items()}
-                batch = datamodule.on_after_batch_transfer(batch, 0)
-                with precision_context(precision, device):
+            for batch in batches_of_split:
+                batch = plugin.convert_input(batch)
+                with plugin.forward_context():
                     outputs = module(batch["frames"])
                     if metrics is None:
                         metrics = _metrics(outputs, epsilons, references, device)
