@@ -206,6 +206,17 @@ def test_real_dataset_configs_train_on_their_layout(tiny_sim_root: Path, tmp_pat
     assert metrics["params/total"] == expected
 
 
+def test_a_checkpoint_with_the_old_image_size_key_still_loads(compose_train, tmp_path) -> None:
+    from mulvprl.apps.checkpoints import load_trained
+
+    metrics = train_app.train(compose_train("debug=smoke"), tmp_path / "run")
+    checkpoint = torch.load(metrics["checkpoints"]["head"], weights_only=True)
+    checkpoint["mulvprl"]["config"]["data"]["image_size"] = [48, 64]
+    old = tmp_path / "old.ckpt"
+    torch.save(checkpoint, old)
+    assert instantiate(load_trained(old).config.data).image_size == (48, 64)
+
+
 def test_checkpoint_alone_rebuilds_the_trained_system(compose_train, tmp_path: Path) -> None:
     from mulvprl.apps.checkpoints import load_trained
 

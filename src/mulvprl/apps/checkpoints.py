@@ -38,6 +38,9 @@ def load_trained(path: str | Path, map_location: str = "cpu") -> TrainedSystem:
     if info is None:
         raise CheckpointError(f"{path}: not a mulvprl-train checkpoint (no run config in it)")
     config = OmegaConf.create(info["config"])
+    # Checkpoints from before the frame size was derived from width/height/crop carry it as
+    # data.image_size (checked equal when they were trained); the datamodule takes it no more.
+    config.data.pop("image_size", None)
     final = list(config.stages)[-1]
     if info["stage"] != final:
         # An earlier stage (stage I's representation) has no policy to evaluate, fly or export.
