@@ -12,7 +12,8 @@ Changes to a command, each listed in the test's id or skip reason:
   (`make paper`, `mulvprl-paper` other than `--dry-run` and `--report-only`);
 - placeholders filled in: `RUN`, `CKPT`, `A.ckpt`, `B.ckpt`, `my_flight.mp4`;
 - `debug=smoke` appended to training commands that would train at full length (every
-  `mulvprl-train` with overrides but no `debug=`), and `limits.max_time_s=20` to the flight sweep.
+  `mulvprl-train` with overrides but no `debug=`), `limits.max_time_s=20` to the flight sweep and
+  `hydra.sweeper.n_trials=2` to hyperparameter searches.
 """
 
 from __future__ import annotations
@@ -96,6 +97,8 @@ def as_run(command: str) -> str:
         command += " debug=smoke"
     if command.startswith("mulvprl-fly -m"):
         command += " limits.max_time_s=20"
+    if "hparams_search=" in command:
+        command += " hydra.sweeper.n_trials=2"
     return command
 
 
