@@ -201,6 +201,8 @@ def run(argv: list[str] | None = None) -> None:
             seeds=tuple(args.seeds),
             protocol=args.protocol,
             settings=protocol_settings(args.protocol, overrides),
+            mirror_systems=tuple(args.mirror_systems),
+            mirror_seeds=None if args.mirror_seeds is None else tuple(args.mirror_seeds),
         )
         text = write_results(
             out / "runs",

@@ -79,6 +79,8 @@ class ProtocolInfo:
     protocol: str
     # The composed protocol's frame size, batch and step budget (max_steps -1: the epochs rule).
     settings: Mapping[str, Any]
+    mirror_systems: tuple[str, ...] = MIRROR_SYSTEMS
+    mirror_seeds: tuple[int, ...] | None = None  # None: the seeds
 
 
 @dataclass(frozen=True)
@@ -413,7 +415,7 @@ def _method(info: ProtocolInfo, settings: Mapping[str, Any], runs: Sequence[Run]
         else "the paper's epochs per system and stage (Table 1, conf/hparams)"
     )
     return [
-        f"- Command: `{info.command}`; `{finished}` finished runs, seeds "
+        f"- Command: `{info.command}`; {finished} finished runs, seeds "
         f"{', '.join(map(str, info.seeds))}.",
         f"- Budget: {budget}; frames {settings.get('width')}×{settings.get('height')}, batch "
         f"{settings.get('batch_size')}; one job at a time, {info.threads} threads each "
@@ -453,8 +455,9 @@ def _screen(
         ]
         for r in rows
     ]
+    mirror_seeds = len(info.seeds if info.mirror_seeds is None else info.mirror_seeds)
     total = protocol_seconds(
-        rows, steps, len(info.seeds), MIRROR_SYSTEMS, len(info.seeds), overhead
+        rows, steps, len(info.seeds), info.mirror_systems, mirror_seeds, overhead
     )
     return [
         "### Throughput screen and budget",
@@ -467,8 +470,9 @@ def _screen(
         "",
         *markdown_table(header, table),
         "",
-        f"Estimated protocol time at {steps} steps ({len(info.seeds)} seeds, Table 6 runs "
-        f"included): {total:.0f} s = {total / 3600:.2f} h.",
+        f"Estimated protocol time at {steps} steps ({len(info.seeds)} seeds; Table 6: "
+        f"{len(info.mirror_systems)} systems × {mirror_seeds} seeds): {total:.0f} s = "
+        f"{total / 3600:.2f} h.",
         "",
     ]
 
