@@ -16,6 +16,7 @@ import os
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from datetime import datetime, timezone
 from pathlib import Path
 
@@ -99,13 +100,19 @@ def _seeds(seeds: list[int]) -> str:
     return "seed=" + ",".join(map(str, seeds))
 
 
-def run_training(command: list[str], threads: int | None) -> int:
+def run_training(command: list[str], threads: int | None, tick: Callable[[], None]) -> int:
     """The multirun; with Hydra's basic launcher one job at a time, each with `threads` CPU
-    threads (None: left to the launcher, e.g. SLURM's cpus_per_task)."""
+    threads (None: left to the launcher, e.g. SLURM's cpus_per_task). `tick` runs every minute,
+    so that a killed session still records its wall time."""
     names = ("OMP_NUM_THREADS", "MKL_NUM_THREADS")
     threads_env = {k: str(threads) for k in names} if threads is not None else {}
     print("mulvprl-paper: " + " ".join(command[2:]), flush=True)
-    return subprocess.run(command, env={**os.environ, **threads_env}).returncode
+    process = subprocess.Popen(command, env={**os.environ, **threads_env})
+    while True:
+        try:
+            return process.wait(timeout=60)
+        except subprocess.TimeoutExpired:
+            tick()
 
 
 def evaluate_runs(runs_root: Path) -> list[Path]:
@@ -181,17 +188,20 @@ def run(argv: list[str] | None = None) -> None:
     session |= {"command": command_line, "cpu": cpu_model(), "threads": args.threads}
     record["sessions"].append(session)
     start = time.perf_counter()
+
+    def tick() -> None:
+        session["wall_s"] = time.perf_counter() - start
+        write_json_atomic(record_path, record)
+
     failed = 0
     with exit_on_user_error():
         launcher = any(o.startswith("launcher=") for o in overrides)
         for command in commands:
-            failed += run_training(command, None if launcher else args.threads) != 0
-            session["wall_s"] = time.perf_counter() - start
-            write_json_atomic(record_path, record)
+            failed += run_training(command, None if launcher else args.threads, tick) != 0
+            tick()
         torch.set_num_threads(args.threads)
         evaluate_runs(out / "runs")
-        session["wall_s"] = time.perf_counter() - start
-        write_json_atomic(record_path, record)
+        tick()
         info = ProtocolInfo(
             command=command_line,
             cpu=session["cpu"],
