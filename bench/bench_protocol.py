@@ -29,7 +29,8 @@ from hydra.utils import instantiate
 
 import mulvprl.apps  # noqa: F401  (registers the config resolvers)
 from mulvprl.allocator import keep_freed_memory
-from mulvprl.compare.budget import job_seconds
+from mulvprl.compare.budget import job_seconds, protocol_seconds
+from mulvprl.compare.results import MIRROR_SYSTEMS
 from mulvprl.conf import __file__ as conf_init
 
 OUT = Path(__file__).parent / "results" / "protocol.json"
@@ -108,6 +109,15 @@ def startup_seconds(row: dict, overrides: list[str], steps: int) -> dict:
     return {"system": row["system"], "steps": steps, "wall_s": wall, "overhead_s": wall - compute}
 
 
+def largest_budget(rows: list[dict], overhead_s: float, hours: float) -> tuple[int, float]:
+    """The largest multiple of 10 steps whose protocol estimate (3 seeds, Table 6 systems × 3
+    seeds) stays within `hours`, and that estimate in seconds."""
+    steps = 10
+    while protocol_seconds(rows, steps + 10, 3, MIRROR_SYSTEMS, 3, overhead_s) <= hours * 3600:
+        steps += 10
+    return steps, protocol_seconds(rows, steps, 3, MIRROR_SYSTEMS, 3, overhead_s)
+
+
 def cpu_model() -> str:
     try:
         lines = subprocess.run(["lscpu"], capture_output=True, text=True).stdout.splitlines()
@@ -125,6 +135,9 @@ def main() -> None:
         "--calibrate", default="dronet_sl", help="system of the start-up measurement ('' for none)"
     )
     parser.add_argument("--calibrate-steps", type=int, default=30)
+    parser.add_argument(
+        "--hours", type=float, default=2.7, help="time the chosen budget's estimate may take"
+    )
     parser.add_argument("overrides", nargs="*", help="extra mulvprl-train overrides")
     args = parser.parse_args()
     keep_freed_memory()  # as mulvprl-train does (keep_freed_memory: true)
@@ -154,7 +167,10 @@ def main() -> None:
         kept = {k: previous[k] for k in ("calibration", "overhead_s") if k in previous}
         result = kept | result | {"rows": sorted(rows, key=lambda r: r["system"])}
         result["rerun"] = args.systems
+    steps, seconds = largest_budget(result["rows"], result.get("overhead_s", 0.0), args.hours)
+    result["budget"] = {"hours_allowed": args.hours, "steps": steps, "estimate_s": seconds}
     OUT.write_text(json.dumps(result, indent=2) + "\n")
+    print(f"budget: {steps} steps per stage, estimated {seconds:.0f} s = {seconds / 3600:.2f} h")
     print("| system | s/step | steps/s | s/eval batch | train/val/test batches |")
     print("|---|--:|--:|--:|--:|")
     for r in result["rows"]:
