@@ -2,8 +2,9 @@
 # The paper protocol on the built-in simulator (mulvprl-paper, docs/RESULTS.md): every system
 # trains the same number of optimiser steps in each stage, at 64x48, on the `small` recording,
 # without mirroring (Tables 2-4; the Table 6 runs add data.mirror_train=true). The step budget
-# comes from the throughput screen (bench/bench_protocol.py) so that 15 systems x 3 seeds and the
-# Table 6 runs fit in 3 hours on a 2-core CPU.
+# comes from the throughput screen (bench/bench_protocol.py): the largest multiple of 10 whose
+# estimate for 15 systems x 3 seeds + 4 Table 6 systems x 3 seeds stays within 2.7 h (3 h with
+# a margin) on a 2-core CPU.
 defaults:
   - override /logger: many  # CSV, TensorBoard and W&B (tagged protocol=...; offline without credentials)
 
@@ -16,4 +17,4 @@ data:
     scale: small
 trainer:
   max_epochs: -1  # the step budget ends every stage
-  max_steps: 100
+  max_steps: 300  # bench/results/protocol.json: estimated 2.68 h for the whole protocol
