@@ -1,7 +1,8 @@
-"""The paper protocol's throughput screen (docs/RESULTS.md): seconds per training step of every
-system's first trained stage and seconds per evaluation batch, at the protocol's settings
-(`protocol=sim`: 64x48, batch 48, the `small` recording), with the batches per epoch that set the
-validation and test work. The step budget of conf/protocol/sim.yaml comes from these numbers.
+"""The paper protocol's throughput screen (docs/RESULTS.md): seconds per training iteration (batch
+loading, step, logging) of every system's first trained stage and per evaluation batch, at the
+protocol's settings (`protocol=sim`: 64x48, batch 48, the `small` recording), with the batches
+per epoch that set the validation and test work. The step budget of conf/protocol/sim.yaml comes
+from these numbers.
 
     flock /work/heavy.lock env OMP_NUM_THREADS=2 .venv/bin/python bench/bench_protocol.py
 
@@ -38,24 +39,31 @@ SYSTEMS = sorted(p.stem for p in (Path(conf_init).parent / "experiment").glob("*
 
 
 class BatchTimer(pl.Callback):
-    """Wall seconds of every training and validation batch."""
+    """Wall seconds of every training and validation iteration: from one batch's end to the
+    next one's, so loading the batch (num_workers=0: in this process) counts, as in a real run."""
 
     def __init__(self) -> None:
         self.train: list[float] = []
         self.val: list[float] = []
-        self._start = 0.0
+        self._last: float | None = None
 
-    def on_train_batch_start(self, *args: object) -> None:
-        self._start = time.perf_counter()
+    def _lap(self, laps: list[float]) -> None:
+        now = time.perf_counter()
+        if self._last is not None:
+            laps.append(now - self._last)
+        self._last = now
+
+    def on_train_epoch_start(self, *args: object) -> None:
+        self._last = time.perf_counter()
 
     def on_train_batch_end(self, *args: object) -> None:
-        self.train.append(time.perf_counter() - self._start)
+        self._lap(self.train)
 
-    def on_validation_batch_start(self, *args: object) -> None:
-        self._start = time.perf_counter()
+    def on_validation_epoch_start(self, *args: object) -> None:
+        self._last = time.perf_counter()
 
     def on_validation_batch_end(self, *args: object) -> None:
-        self.val.append(time.perf_counter() - self._start)
+        self._lap(self.val)
 
 
 def screen(name: str, overrides: list[str], steps: int, warmup: int) -> dict:
@@ -149,7 +157,7 @@ def main() -> None:
         if r["system"] == args.calibrate
     ]
     result = {
-        "command": "python bench/bench_protocol.py " + " ".join(args.overrides),
+        "command": " ".join(["python bench/bench_protocol.py", *sys.argv[1:]]),
         "cpu": cpu_model(),
         "threads": torch.get_num_threads(),
         "steps": args.steps,

@@ -143,6 +143,7 @@ def protocol_settings(protocol: str, overrides: list[str]) -> dict:
         cfg = compose("train", overrides=[f"protocol={protocol}", *keep])
     data, trainer = cfg.data, cfg.trainer
     return {
+        "data": data.name,
         "width": data.width,
         "height": data.height,
         "batch_size": data.batch_size,

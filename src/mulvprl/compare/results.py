@@ -177,7 +177,7 @@ def render_results(
     members = {name: [r for r in main_runs if r.path in g.paths] for name, g in main.items()}
     comparisons = compare_to_reference(main, members, n_boot)
     settings = info.settings
-    data = sorted({g.data for g in main.values()}) or ["?"]
+    data = sorted({g.data for g in main.values()}) or [str(settings.get("data", "?"))]
     lines = [
         "# Results: the paper's comparison on " + ", ".join(data),
         "",
@@ -414,7 +414,13 @@ def _method(info: ProtocolInfo, settings: Mapping[str, Any], runs: Sequence[Run]
         if isinstance(steps, int) and steps > 0
         else "the paper's epochs per system and stage (Table 1, conf/hparams)"
     )
+    not_run = (
+        ["- **Not run yet**: `make paper` fills the tables (estimate below)."]
+        if finished == 0
+        else []
+    )
     return [
+        *not_run,
         f"- Command: `{info.command}`; {finished} finished runs, seeds "
         f"{', '.join(map(str, info.seeds))}.",
         f"- Budget: {budget}; frames {settings.get('width')}×{settings.get('height')}, batch "
