@@ -465,6 +465,20 @@ def _screen(
     total = protocol_seconds(
         rows, steps, len(info.seeds), info.mirror_systems, mirror_seeds, overhead
     )
+    check = screen.get("check")
+    checked = []
+    if check:
+        estimate = sum(
+            job_seconds(r, check["steps"], overhead) for r in rows if r["system"] in check["jobs"]
+        )
+        jobs = ", ".join(f"{name} {seconds:.0f} s" for name, seconds in check["jobs"].items())
+        checked = [
+            f"**Check against real runs** at {check['steps']} steps (`{check['command']}`): "
+            f"{jobs} = {sum(check['jobs'].values()):.0f} s, against {estimate:.0f} s "
+            f"estimated from this screen ({check['note']}). Rerun the screen and this check on "
+            "a quiet machine before relying on the estimate.",
+            "",
+        ]
     return [
         "### Throughput screen and budget",
         "",
@@ -480,6 +494,7 @@ def _screen(
         f"{len(info.mirror_systems)} systems × {mirror_seeds} seeds): {total:.0f} s = "
         f"{total / 3600:.2f} h.",
         "",
+        *checked,
     ]
 
 
