@@ -49,18 +49,22 @@ ACC_MARGIN = 0.1
 ALPHA = 0.05
 # Per-task comparison: metric key, per-frame metric, direction (-1: lower is better).
 TASKS = {"steer": ("test/steer_rmse", rmse, -1), "coll": ("test/coll_acc", mean, 1)}
-METRICS = (
+# The Table 2 columns, in order.
+TABLE2_METRICS = (
     "test/steer_rmse",
     "test/steer_eva",
     "test/steer_acc_0.05",
     "test/steer_acc_0.1",
     "test/steer_acc_0.2",
     "test/coll_acc",
-    "test/coll_precision",
-    "test/coll_recall",
     "test/coll_f1",
     "test/steer_rmse_constant",
     "test/coll_acc_majority",
+)
+METRICS = (
+    *TABLE2_METRICS,
+    "test/coll_precision",
+    "test/coll_recall",
     "test/frames_steer",
     "test/frames_coll",
 )
@@ -256,20 +260,7 @@ def _table2(main: Mapping[str, Group]) -> list[str]:
         [
             g.system,
             str(g.n),
-            *(
-                _cell(g, k)
-                for k in (
-                    "test/steer_rmse",
-                    "test/steer_eva",
-                    "test/steer_acc_0.05",
-                    "test/steer_acc_0.1",
-                    "test/steer_acc_0.2",
-                    "test/coll_acc",
-                    "test/coll_f1",
-                    "test/steer_rmse_constant",
-                    "test/coll_acc_majority",
-                )
-            ),
+            *(_cell(g, k) for k in TABLE2_METRICS),
             _frames(g),
             learned(g),
         ]
