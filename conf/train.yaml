@@ -10,6 +10,7 @@ defaults:
   - callbacks: default
   - experiment: mulvprl
   - protocol: null  # sim | paper: the paper protocol's budget (mulvprl-paper, docs/RESULTS.md)
+  - preset: null     # table6: the paper's Table 6 setting (HDIN, mirrored training data)
   - launcher: null   # slurm | local_parallel (pip install "mulvprl[cluster]")
   - hparams_search: null   # an Optuna search: mulvprl-train -m hparams_search=mulvprl_sim
   - debug: null

@@ -52,7 +52,7 @@ class NavigationDataModule(L.LightningDataModule):
         eval_batch_size: int | None = None,
         num_workers: int = 0,
         steer_fraction: float | None = None,
-        mirror_train: bool = True,
+        mirror_train: bool = False,
         seed: int = 0,
         cache_dir: str | None = None,
         simulate: Mapping | None = None,

@@ -15,6 +15,7 @@ batch_size: 32
 eval_batch_size: ${data.batch_size}
 num_workers: 2
 steer_fraction: null
-mirror_train: true
+# Tables 2–5 of the paper train without mirroring; Table 6 mirrors HDIN: preset=table6.
+mirror_train: false
 seed: ${seed}
 cache_dir: ${paths.cache_dir}

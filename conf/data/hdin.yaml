@@ -14,6 +14,7 @@ batch_size: 48
 eval_batch_size: ${data.batch_size}
 num_workers: 2
 steer_fraction: null
-mirror_train: true
+# Tables 2–5 of the paper train without mirroring; Table 6 mirrors HDIN: preset=table6.
+mirror_train: false
 seed: ${seed}
 cache_dir: ${paths.cache_dir}

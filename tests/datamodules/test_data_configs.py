@@ -4,6 +4,7 @@ import pytest
 from hydra.utils import instantiate
 from omegaconf import OmegaConf
 from omegaconf.errors import MissingMandatoryValue
+from shared import compose_config
 
 from mulvprl.datamodules import NavigationDataModule, data_preprocess
 
@@ -45,3 +46,16 @@ def test_sim_root_names_scale_seed_and_size(tmp_path: Path) -> None:
 def test_real_datasets_need_a_root(tmp_path: Path, name: str) -> None:
     with pytest.raises(MissingMandatoryValue, match=r"data.root"):
         instantiate(_compose(name, tmp_path).data)
+
+
+@pytest.mark.parametrize(("name", "mirror"), [("hdin", False), ("dronet", False), ("sim", True)])
+def test_only_the_simulator_mirrors_by_default(tmp_path: Path, name: str, mirror: bool) -> None:
+    """Tables 2–5 of the paper train without mirroring; `sim` is our own data (docs/datasets.md)."""
+    cfg = _compose(name, tmp_path, root=str(tmp_path / "DIR"))
+    assert instantiate(cfg.data).mirror_train is mirror
+
+
+def test_table6_preset_mirrors_hdin() -> None:
+    cfg = compose_config("preset=table6", "data.root=/data/HDIN")
+    assert (cfg.data.name, cfg.data.mirror_train) == ("hdin", True)
+    assert compose_config("data=hdin", "data.root=/data/HDIN").data.mirror_train is False

@@ -25,6 +25,7 @@ def _dm(root: Path, tmp_path: Path, **overrides) -> NavigationDataModule:
         eval_batch_size=5,
         cache_dir=str(tmp_path / "cache"),
         seed=0,
+        mirror_train=True,
     )
     return NavigationDataModule(**(kwargs | overrides))
 
