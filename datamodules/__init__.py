@@ -5,6 +5,7 @@ from .frame_cache import FrameCache, open_frame_cache
 from .layout import Trajectory, read_experiment, read_split
 from .preprocess import Preprocess, data_preprocess
 from .sampling import SeededBatchSampler
+from .scored_frames import frames_record
 from .windows import SequenceDataset, collate
 
 __all__ = [
@@ -16,6 +17,7 @@ __all__ = [
     "Trajectory",
     "collate",
     "data_preprocess",
+    "frames_record",
     "open_frame_cache",
     "read_experiment",
     "read_split",

@@ -11,13 +11,14 @@ import torch
 from lightning.fabric.utilities.apply_func import move_data_to_device
 from torch.utils.data import DataLoader, DistributedSampler
 
-from mulvprl.errors import DatasetError
+from mulvprl.errors import DatasetError, MulvprlError
 from mulvprl.tasks import COLL, SPLITS, STEER, TESTING, TRAINING, VALIDATION
 
 from .frame_cache import open_frame_cache
 from .layout import Trajectory, read_split
 from .preprocess import Preprocess
 from .sampling import SeededBatchSampler
+from .scored_frames import frames_record
 from .windows import SequenceDataset, collate
 
 _STAGE_SPLITS = {
@@ -33,8 +34,13 @@ class NavigationDataModule(L.LightningDataModule):
     """A dataset in the DroNet/HDIN layout (or the simulator's, generated on first use).
 
     Training batches come from a `SeededBatchSampler` (mirrored trajectories added when
-    `mirror_train`); validation and testing keep every sample, in order, unmirrored. Loaders
-    yield uint8 frames; `on_after_batch_transfer` scales them to float32 [0, 1] on the device.
+    `mirror_train`); validation keeps every window, in order, unmirrored. Loaders yield uint8
+    frames; `on_after_batch_transfer` scales them to float32 [0, 1] on the device.
+
+    Scoring (the test loader; `float_batches` of testing or validation, for evaluation and export)
+    uses the common test frames: every labelled frame of every trajectory, history before the
+    start padded with the first frame, no future frame. Every system is then scored on exactly
+    the same frames, whatever its window.
     """
 
     def __init__(
@@ -69,7 +75,10 @@ class NavigationDataModule(L.LightningDataModule):
         self.seed = seed
         self.cache_dir = Path(cache_dir) if cache_dir else Path.home() / ".cache" / "mulvprl"
         self.simulate = dict(simulate) if simulate is not None else None
+        # The windows training uses (training, validation), and the scored frames (testing, and
+        # validation when evaluated).
         self.datasets: dict[str, SequenceDataset] = {}
+        self.scored: dict[str, SequenceDataset] = {}
         self.train_sampler: SeededBatchSampler | None = None
         self._trajectories: dict[str, list[Trajectory]] = {}
 
@@ -106,7 +115,9 @@ class NavigationDataModule(L.LightningDataModule):
 
     def setup(self, stage: str | None = None) -> None:
         for split in _STAGE_SPLITS[stage]:
-            if split not in self.datasets:
+            if split == TESTING:
+                self._scored(split)
+            elif split not in self.datasets:
                 self.datasets[split] = SequenceDataset(
                     self._cache(split),
                     self._split(split),
@@ -140,21 +151,32 @@ class NavigationDataModule(L.LightningDataModule):
         return DataLoader(dataset, batch_sampler=self.train_sampler, **self._loader_kwargs())
 
     def val_dataloader(self) -> DataLoader:
-        return self._eval_loader(VALIDATION)
+        return self._eval_loader(self._dataset(VALIDATION))
 
     def test_dataloader(self) -> DataLoader:
-        return self._eval_loader(TESTING)
+        return self._eval_loader(self._scored(TESTING))
 
     def predict_dataloader(self) -> DataLoader:
-        return self._eval_loader(TESTING)
+        return self._eval_loader(self._scored(TESTING))
+
+    def scored_frames(self, split: str = TESTING) -> dict[str, int | str]:
+        """Counts per task and the fingerprint of the frames `float_batches(split)` yields."""
+        dataset = self._scored(split)
+        names = [f"{split}/{t.name}" for t in self._split(split)]
+        return frames_record(
+            [names[e] for e in dataset.experiment],
+            dataset.index,
+            dataset.task_of_sample,
+            dataset.label,
+        )
 
     def float_batches(
         self, split: str, device: torch.device | str = "cpu"
     ) -> Iterator[dict[str, torch.Tensor]]:
-        """Every sample of `split` once, in dataset order (mirrored copies included for training),
-        as float batches on `device`, on every rank: what evaluation, export and stage II's
-        frozen-feature cache read. For validation and testing these are the batches of a
-        single-process `trainer.validate` / `trainer.test`.
+        """Every sample of `split` once, in dataset order, as float batches on `device`, on every
+        rank: what evaluation, export and stage II's frozen-feature cache read. Training: every
+        training window (mirrored copies included). Testing and validation: the common test
+        frames, the batches of a single-process `trainer.test` for testing.
 
         Outside a Trainer the data are prepared first (the simulator's recording, frame caches),
         as `Trainer.fit` would; that happens now, not at the first batch.
@@ -162,7 +184,8 @@ class NavigationDataModule(L.LightningDataModule):
         if self.trainer is None:
             self.prepare_data()
         kwargs = self._loader_kwargs() | {"persistent_workers": False}
-        loader = DataLoader(self._dataset(split), batch_size=self.eval_batch_size, **kwargs)
+        dataset = self._dataset(split) if split == TRAINING else self._scored(split)
+        loader = DataLoader(dataset, batch_size=self.eval_batch_size, **kwargs)
         return (
             self.on_after_batch_transfer(move_data_to_device(batch, device), 0) for batch in loader
         )
@@ -213,8 +236,21 @@ class NavigationDataModule(L.LightningDataModule):
             self.setup(next(s for s, splits in _STAGE_SPLITS.items() if split in splits))
         return self.datasets[split]
 
-    def _eval_loader(self, split: str) -> DataLoader:
-        dataset = self._dataset(split)
+    def _scored(self, split: str) -> SequenceDataset:
+        if split not in (TESTING, VALIDATION):
+            raise MulvprlError(f"split={split!r}: expected testing or validation to score")
+        if split not in self.scored:
+            self.scored[split] = SequenceDataset(
+                self._cache(split),
+                self._split(split),
+                history=self.history,
+                step=self.step,
+                future=False,
+                start="pad",
+            )
+        return self.scored[split]
+
+    def _eval_loader(self, dataset: SequenceDataset) -> DataLoader:
         sampler = None
         if self.trainer is not None and self.trainer.world_size > 1:
             # Each rank evaluates its share (padded to equal length); metrics are synced.

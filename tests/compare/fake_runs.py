@@ -35,6 +35,8 @@ hydra:
         - trainer.accelerator
 """
 TWO_STAGES = ("contrastive", "head")
+# The fingerprint of the test frames every fake run was scored on, unless a test says otherwise.
+COMMON_FRAMES = "5f0c" * 10
 
 
 def fake_metrics(system: str, data: str, seed: int, **values: float) -> dict[str, Any]:
@@ -45,6 +47,7 @@ def fake_metrics(system: str, data: str, seed: int, **values: float) -> dict[str
         "params/total": 1_983_234,
         "params/trainable": 258,
         "checkpoints": {"head": "head/best.ckpt"},
+        "test/frames_hash": COMMON_FRAMES,
         **{f"test/{k}": v for k, v in values.items()},
     }
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from fake_runs import fake_metrics, write_run
 
 from mulvprl.apps.compare import main
 
@@ -49,3 +50,14 @@ def test_no_runs_is_a_one_line_error(tmp_path: Path, capsys) -> None:
     assert exit_info.value.code == 1
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "no training run found" in err
+
+
+def test_different_test_frames_are_warned_about_on_stderr(sweep: Path, capsys) -> None:
+    other = fake_metrics("lstm3d_sl", "sim", 0, steer_rmse=0.2, frames_hash="9" * 40)
+    write_run(sweep / "lstm3d_sl" / "sim" / "seed=0", "lstm3d_sl", metrics=other)
+    main([str(sweep)])
+    err = capsys.readouterr().err.splitlines()
+    assert any(
+        line.startswith("warning: sim: the runs were scored on 2 different sets of test frames")
+        for line in err
+    )

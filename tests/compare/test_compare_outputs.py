@@ -138,3 +138,31 @@ def test_nice_ticks_cover_the_range_with_round_steps() -> None:
     np.testing.assert_allclose(nice_ticks(-0.3, 0.9), [-0.5, 0.0, 0.5, 1.0])
     np.testing.assert_allclose(nice_ticks(0.5, 0.94), [0.5, 0.6, 0.7, 0.8, 0.9, 1.0])
     assert nice_ticks(0.0, 0.0).size >= 2
+
+
+def test_runs_scored_on_different_test_frames_are_flagged_in_every_output(
+    sweep: Path, tmp_path: Path
+) -> None:
+    quiet = build_comparison(find_runs([sweep])[0], [sweep])
+    assert quiet.frame_set_warnings() == []
+    assert "test frames" not in render_markdown(quiet) and "Warning" not in render_html(quiet)
+    other = fake_metrics("lstm3d_sl", "sim", 0, steer_rmse=0.2, frames_hash="ab12cd34" + "0" * 32)
+    write_run(sweep / "lstm3d_sl" / "sim" / "seed=0", "lstm3d_sl", metrics=other)
+    old = fake_metrics("aco_cl", "sim", 0, steer_rmse=0.2)
+    del old["test/frames_hash"]  # a run from before the test frames were recorded
+    write_run(sweep / "aco_cl" / "sim" / "seed=0", "aco_cl", metrics=old)
+    write_run(tmp_path / "hdin", "mulvprl", "hdin", metrics=fake_metrics("mulvprl", "hdin", 0))
+    comparison = build_comparison(find_runs([sweep, tmp_path / "hdin"])[0], [sweep])
+    (warning,) = comparison.frame_set_warnings()  # hdin's single run is consistent
+    assert warning.startswith("sim: the runs were scored on 3 different sets of test frames")
+    assert "ab12cd34: lstm3d_sl" in warning and "unrecorded: aco_cl" in warning
+    assert "5f0c5f0c: dronet_sl, mulvprl" in warning
+    markdown = render_markdown(comparison)
+    assert "> **Warning: not every run was scored on the same test frames.**" in markdown
+    rows = markdown_rows(markdown)
+    assert rows["system"][-1] == "test frames"
+    assert (rows["lstm3d_sl"][-1], rows["aco_cl"][-1]) == ("ab12cd34", "unrecorded")
+    assert "Warning: not every run was scored on the same test frames." in render_html(comparison)
+    csv_rows = list(csv.DictReader(io.StringIO(render_csv(comparison))))
+    hashes = {r["system"]: r["test/frames_hash"] for r in csv_rows if r["status"] == "finished"}
+    assert hashes["lstm3d_sl"] == "ab12cd34" + "0" * 32 and hashes["aco_cl"] == "unrecorded"

@@ -1,3 +1,4 @@
+import shutil
 import warnings
 from pathlib import Path
 
@@ -5,11 +6,11 @@ import lightning as L
 import numpy as np
 import pytest
 import torch
-from layout_fixtures import COLL_A, STEER_A, STEER_B, write_dataset
+from layout_fixtures import COLL_A, STEER_A, STEER_B, frame_id, write_dataset
 
 import mulvprl.sim
 from mulvprl.datamodules import NavigationDataModule
-from mulvprl.errors import DatasetError
+from mulvprl.errors import DatasetError, MulvprlError
 from mulvprl.tasks import COLL, STEER
 
 
@@ -55,10 +56,12 @@ def test_end_to_end_batches_follow_the_contract(
     assert sum(int(b["mirrored"].sum()) for b in batches) == 6
 
 
-def test_eval_loaders_keep_every_sample_in_order_unmirrored(
+def test_test_loader_scores_every_frame_padded_without_future(
     dataset_root: Path, tmp_path: Path
 ) -> None:
-    dm = _dm(dataset_root, tmp_path, history=1, step=1, future=False, start="pad")
+    """Whatever the training windows (here k=3, n=2, future, skip, mirrored), testing scores
+    every labelled frame once, in order, unmirrored, history padded with the first frame."""
+    dm = _dm(dataset_root, tmp_path)
     dm.setup("test")
     batches = list(dm.test_dataloader())
     assert [len(b["label"]) for b in batches] == [5, 5, 5, 2]  # 17 frames, nothing dropped
@@ -68,7 +71,41 @@ def test_eval_loaders_keep_every_sample_in_order_unmirrored(
         (1, i) for i in range(8)
     ]
     assert not any(b["mirrored"].any() for b in batches)
-    assert "future" not in batches[0]
+    assert all("future" not in b for b in batches)
+    frames = batches[0]["frames"]  # experiment 0, frames 0..4; t-6, t-4, t-2, t clipped at 0
+    ids = [[frame_id(f[0].numpy()) for f in sample] for sample in frames]
+    assert ids == [[0, 0, 0, 0], [0, 0, 0, 1], [0, 0, 0, 2], [0, 0, 1, 3], [0, 0, 2, 4]]
+    record = dm.scored_frames("testing")
+    assert (record["frames_steer"], record["frames_coll"]) == (8, 9)
+
+
+def test_validation_keeps_the_training_windows_and_scores_every_frame(
+    dataset_root: Path, tmp_path: Path
+) -> None:
+    dm = _dm(dataset_root, tmp_path)
+    dm.setup("fit")
+    # Checkpoint selection (stage I needs the future frame): t in [kn, len - 1 - n], unmirrored.
+    (batch,) = list(dm.val_dataloader())
+    assert (batch["experiment"].tolist(), batch["index"].tolist()) == ([1], [6])
+    assert "future" in batch and not batch["mirrored"].any()
+    scored = list(dm.float_batches("validation"))  # what mulvprl-eval split=validation scores
+    assert sum(len(b["label"]) for b in scored) == 8 + 9 and "future" not in scored[0]
+    with pytest.raises(MulvprlError, match=r"split='training': expected testing or validation"):
+        dm.scored_frames("training")
+
+
+def test_the_fingerprint_is_that_of_the_frame_set(dataset_root: Path, tmp_path: Path) -> None:
+    """Independent of the windows, the batch size and the dataset's location; changed by a
+    label."""
+    record = _dm(dataset_root, tmp_path).scored_frames("testing")
+    moved = shutil.copytree(dataset_root, tmp_path / "elsewhere")
+    other = _dm(moved, tmp_path, history=0, step=1, future=False, eval_batch_size=3)
+    assert other.scored_frames("testing") == record
+    labels = moved / "testing" / "collision001" / "labels.txt"
+    labels.write_text(labels.read_text().replace("0", "1", 1))
+    changed = _dm(moved, tmp_path).scored_frames("testing")
+    assert changed["frames_hash"] != record["frames_hash"]
+    assert changed["frames_coll"] == record["frames_coll"]
 
 
 def test_train_label_stats(dataset_root: Path, tmp_path: Path) -> None:

@@ -67,9 +67,10 @@ def test_predictions_csv_has_one_row_per_test_sample(trained_run, compose_eval) 
         rows = list(csv.DictReader(f))
     datamodule = instantiate(load_trained(cfg.ckpt).config.data)
     datamodule.setup("test")
-    dataset = datamodule.datasets["testing"]
-    assert len(rows) == len(dataset)
-    names = [t.name for t in read_split(datamodule.root, "testing")]
+    dataset = datamodule.scored["testing"]
+    trajectories = read_split(datamodule.root, "testing")
+    assert len(rows) == len(dataset) == sum(len(t) for t in trajectories)  # every frame
+    names = [t.name for t in trajectories]
     assert [r["trajectory"] for r in rows] == [names[e] for e in dataset.experiment]
     assert [int(r["frame"]) for r in rows] == dataset.index.tolist()
     np.testing.assert_array_equal(

@@ -16,6 +16,7 @@ from systems_table import SYSTEMS, TINY_OVERRIDES
 
 from mulvprl.apps import train as train_app
 from mulvprl.control import StreamingPolicy
+from mulvprl.datamodules import frames_record, read_split
 from mulvprl.models import count_parameters
 
 STEER_KEYS = ("test/steer_rmse", "test/steer_eva", "test/steer_acc_0.05", "test/steer_acc_0.1")
@@ -133,6 +134,45 @@ def test_a_few_training_steps_lower_the_loss(compose_train, name: str, stage: st
     assert _loss(module, batch).item() < before
 
 
+def _all_test_frames(root: Path) -> dict:
+    """The scored-frames record of every labelled frame of the testing split, from the folder."""
+    trajectories = read_split(root, "testing")
+    return frames_record(
+        [f"testing/{t.name}" for t in trajectories for _ in range(len(t))],
+        np.concatenate([np.arange(len(t)) for t in trajectories]),
+        np.concatenate([np.full(len(t), t.task) for t in trajectories]),
+        np.concatenate([t.labels for t in trajectories]),
+    )
+
+
+COMMON_FRAMES_SYSTEMS = ("dronet_sl", "mulvprl", "deepexplorer_sil", "lstm3d_sl")
+SCORED_KEYS = ("experiment", "index", "task")
+
+
+def test_systems_are_scored_on_the_same_frames(compose_train, tiny_sim_root: Path) -> None:
+    """Whatever the window (1, 4 + future, 10 + next frame), every test frame is scored once,
+    with padded history and no future frame, and the fingerprint is the folder's."""
+    expected = _all_test_frames(tiny_sim_root)
+    scored = {}
+    for name in COMMON_FRAMES_SYSTEMS:
+        # No TINY_OVERRIDES: the test frames must not depend on the training windows' start.
+        cfg = compose_train(f"experiment={name}")
+        datamodule = instantiate(cfg.data)
+        batches = [datamodule.on_after_batch_transfer(b, 0) for b in datamodule.test_dataloader()]
+        assert all("future" not in b for b in batches)
+        assert batches[0]["frames"].shape[1] == SYSTEMS[name].frames
+        columns = [torch.cat([b[k] for b in batches]).tolist() for k in SCORED_KEYS]
+        scored[name] = list(zip(*columns, strict=True))
+        assert datamodule.scored_frames("testing") == expected, name
+        module = instantiate(cfg.stages[list(cfg.stages)[-1]].module).eval()
+        with torch.no_grad():
+            out = module(batches[0]["frames"])
+        assert all(v.shape == (len(batches[0]["label"]),) for v in out.values())
+    first = scored[COMMON_FRAMES_SYSTEMS[0]]
+    assert len(first) == expected["frames_steer"] + expected["frames_coll"]
+    assert all(frames == first for frames in scored.values())
+
+
 @pytest.mark.parametrize("name", sorted(SYSTEMS))
 def test_smoke_pipeline_writes_metrics(compose_train, tmp_path: Path, name: str) -> None:
     system = SYSTEMS[name]
@@ -149,6 +189,9 @@ def test_smoke_pipeline_writes_metrics(compose_train, tmp_path: Path, name: str)
         assert (key in metrics) == ("steer" in system.tasks), key
     for key in COLL_KEYS:
         assert (key in metrics) == ("coll" in system.tasks), key
+    # Every system is scored on every frame of the same test folder.
+    expected = _all_test_frames(Path(cfg.data.root))
+    assert {k: metrics[f"test/{k}"] for k in expected} == expected
 
 
 # The HDIN and DroNet configs on a folder in their layout (the tiny simulator dataset, at its own

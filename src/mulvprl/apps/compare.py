@@ -61,6 +61,8 @@ def run(args: argparse.Namespace) -> list[Path]:
             f"{failed.describe_problem()}",
             file=sys.stderr,
         )
+    for line in comparison.frame_set_warnings():
+        print(f"warning: {line}", file=sys.stderr)
     paths = write_comparison(comparison, args.out or args.dirs[0])
     finished = sum(g.n for g in comparison.groups)
     groups, failed = len(comparison.groups), len(comparison.failed)

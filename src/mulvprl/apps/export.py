@@ -53,7 +53,8 @@ def _quiet_root_logger() -> Iterator[None]:
 
 
 def split_batches(config: DictConfig, split: str) -> Iterator[dict[str, torch.Tensor]]:
-    """Float batches of one split of the run's own dataset (the frames the model was tested on)."""
+    """Float batches of the common test frames of one split of the run's own dataset (the frames
+    the model was tested on)."""
     datamodule = instantiate(config.data, num_workers=0)
     if not Path(datamodule.root).is_dir():
         raise MulvprlError(f"data.root={datamodule.root}: the run's dataset is not on this machine")

@@ -228,6 +228,8 @@ def train(cfg: DictConfig, run_dir: Path, timer: PhaseTimer | None = None) -> di
         "params/trainable": trainable_parameters(module),
         "checkpoints": best,
         **{k: float(v) for k, v in sorted(results.items())},
+        # Which frames were scored, so a comparison can tell whether two runs' numbers compare.
+        **{f"test/{k}": v for k, v in datamodule.scored_frames("testing").items()},
     }
     if is_main:
         write_json_atomic(metrics_path, metrics)

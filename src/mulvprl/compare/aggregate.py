@@ -21,6 +21,9 @@ DEFAULT_METRICS = (
     "test/coll_acc_majority",
 )
 FPS = "inference/fps"
+FRAMES_HASH = "test/frames_hash"
+# The frame set of a run from before the test frames were recorded: not known to be the others'.
+UNRECORDED = "unrecorded"
 MODEL_BYTES = "model/bytes"
 PARAMS = "params/total"
 TRAINABLE = "params/trainable"
@@ -72,6 +75,8 @@ class Group:
     params: tuple[int, ...]
     trainable: tuple[int, ...]
     model_bytes: tuple[int, ...]
+    # The distinct fingerprints of the test frames its runs were scored on (one, normally).
+    frame_sets: tuple[str, ...] = ()
 
     @property
     def n(self) -> int:
@@ -119,9 +124,15 @@ def aggregate(runs: Sequence[Run], metrics: Sequence[str] = DEFAULT_METRICS) -> 
                 params=_distinct(members, PARAMS),
                 trainable=_distinct(members, TRAINABLE),
                 model_bytes=_distinct(members, MODEL_BYTES),
+                frame_sets=tuple(sorted({_frame_set(r) for r in members})),
             )
         )
     return groups
+
+
+def _frame_set(run: Run) -> str:
+    value = run.metrics.get(FRAMES_HASH)
+    return value if isinstance(value, str) and value else UNRECORDED
 
 
 def _group_order(item: tuple[tuple[str, str, str], list[Run]]) -> tuple[str, str, str]:
@@ -158,6 +169,38 @@ class Comparison:
     @property
     def has_model_bytes(self) -> bool:
         return any(g.model_bytes for g in self.groups)
+
+    def frame_set_warnings(self) -> list[str]:
+        """One line per dataset whose runs were not all scored on the same test frames."""
+        lines = []
+        for data in dict.fromkeys(g.data for g in self.groups):
+            groups = [g for g in self.groups if g.data == data]
+            sets = sorted({h for g in groups for h in g.frame_sets})
+            if len(sets) < 2:
+                continue
+            members = "; ".join(
+                f"{short_frame_set(h)}: " + ", ".join(label(g) for g in groups if h in g.frame_sets)
+                for h in sets
+            )
+            lines.append(
+                f"{data}: the runs were scored on {len(sets)} different sets of test frames "
+                f"({members}); only rows with the same test frames compare."
+            )
+        return lines
+
+    @property
+    def has_mixed_frame_sets(self) -> bool:
+        return bool(self.frame_set_warnings())
+
+
+def label(group: Group) -> str:
+    """A group's name in notes: its system, and its overrides if any."""
+    return f"{group.system} [{group.variant}]" if group.variant else group.system
+
+
+def short_frame_set(frame_set: str) -> str:
+    """The first 8 hex digits of a fingerprint (as git abbreviates), or UNRECORDED."""
+    return frame_set if frame_set == UNRECORDED else frame_set[:8]
 
 
 def build_comparison(

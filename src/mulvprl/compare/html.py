@@ -9,6 +9,7 @@ from mulvprl.compare.charts import PALETTE, bar_chart
 from mulvprl.compare.tables import (
     CAPTION,
     FAILED_HEADER,
+    FRAMES_WARNING,
     TEXT_COLUMNS,
     display_table,
     failed_rows,
@@ -33,6 +34,8 @@ th { background: #f3f3f3; border-bottom: 2px solid #999; }
 td.text, th.text { text-align: left; }
 tr:hover td { background: #f7fbff; }
 .failed td { background: #fff4f2; }
+.warning { background: #fff4e0; border-left: 4px solid #d08000; padding: 0.4rem 0.8rem;
+           max-width: 60rem; }
 p.note, figcaption { color: #444; max-width: 60rem; }
 h3 { font-size: 1.05rem; margin: 1.2rem 0 0; }
 .charts { display: flex; flex-wrap: wrap; gap: 0 2.5rem; }
@@ -54,6 +57,7 @@ def render_html(comparison: Comparison) -> str:
         f"<h1>Comparison of {finished} finished runs</h1>",
         f"<p class='note'>Runs found under {sources}.</p>",
         f"<p class='note'>{escape(CAPTION)}</p>",
+        *_frame_set_warning(comparison),
         _table(header, rows) if rows else "<p>No finished run was found.</p>",
         *_charts(comparison),
         f"<h2>Failed or unfinished runs ({len(comparison.failed)})</h2>",
@@ -67,6 +71,14 @@ def render_html(comparison: Comparison) -> str:
         + "\n".join(body)
         + "\n</body>\n</html>\n"
     )
+
+
+def _frame_set_warning(comparison: Comparison) -> list[str]:
+    warnings = comparison.frame_set_warnings()
+    if not warnings:
+        return []
+    items = "".join(f"<li>{escape(w)}</li>" for w in warnings)
+    return [f"<div class='warning'><b>{escape(FRAMES_WARNING)}</b>\n<ul>{items}</ul></div>"]
 
 
 def _table(header: list[str], rows: list[list[str]], css: str = "") -> str:

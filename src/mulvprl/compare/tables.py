@@ -6,7 +6,15 @@ import csv
 import io
 import math
 
-from mulvprl.compare.aggregate import FPS, Comparison, Group, Stat, metric_label
+from mulvprl.compare.aggregate import (
+    FPS,
+    FRAMES_HASH,
+    Comparison,
+    Group,
+    Stat,
+    metric_label,
+    short_frame_set,
+)
 from mulvprl.compare.runs import Run
 
 MISSING = "–"
@@ -46,7 +54,12 @@ def display_table(comparison: Comparison) -> tuple[list[str], list[list[str]]]:
     header += ["n", "params", *(metric_label(m) for m in comparison.metrics)]
     header += ["fps"] if comparison.has_fps else []
     header += ["model size"] if comparison.has_model_bytes else []
+    header += [TEST_FRAMES] if comparison.has_mixed_frame_sets else []
     return header, [_display_row(comparison, g) for g in comparison.groups]
+
+
+TEST_FRAMES = "test frames"
+FRAMES_WARNING = "Warning: not every run was scored on the same test frames."
 
 
 def _display_row(comparison: Comparison, group: Group) -> list[str]:
@@ -57,11 +70,15 @@ def _display_row(comparison: Comparison, group: Group) -> list[str]:
     row += [format_stat(group.stats.get(FPS), group.n, decimals=1)] if comparison.has_fps else []
     if comparison.has_model_bytes:
         row += [format_count(group.model_bytes, 1e6, "MB", 1)]
+    if comparison.has_mixed_frame_sets:
+        row += [", ".join(short_frame_set(h) for h in group.frame_sets)]
     return row
 
 
 FAILED_HEADER = ["path", "system", "data", "seed", "problem and progress"]
-TEXT_COLUMNS = frozenset({"system", "data", "overrides", "path", "problem and progress"})
+TEXT_COLUMNS = frozenset(
+    {"system", "data", "overrides", "path", "problem and progress", TEST_FRAMES}
+)
 
 
 def failed_rows(runs: list[Run]) -> list[list[str]]:
@@ -82,6 +99,8 @@ def render_markdown(comparison: Comparison) -> str:
     sources = ", ".join(f"`{s}`" for s in comparison.sources)
     lines = [f"# Comparison of {sum(g.n for g in comparison.groups)} finished runs", ""]
     lines += [f"Runs found under {sources}.", "", CAPTION, ""]
+    if warnings := comparison.frame_set_warnings():
+        lines += [f"> **{FRAMES_WARNING}**", *(f"> - {w}" for w in warnings), ""]
     lines += _markdown_table(header, rows) if rows else ["No finished run was found."]
     lines += ["", f"## Failed or unfinished runs ({len(comparison.failed)})", ""]
     if comparison.failed:
@@ -104,7 +123,7 @@ def render_csv(comparison: Comparison) -> str:
     metric), then one row per failed, unfinished or corrupt run, with its path and problem."""
     keys = [*comparison.metrics, FPS]
     header = ["status", "system", "data", "overrides", "n", "seeds", "params/total"]
-    header += ["params/trainable", "model/bytes"]
+    header += ["params/trainable", "model/bytes", FRAMES_HASH]
     header += [f"{k}_{part}" for k in keys for part in ("mean", "std", "n")]
     header += ["path", "problem"]
     buffer = io.StringIO()
@@ -114,6 +133,7 @@ def render_csv(comparison: Comparison) -> str:
         row: list[object] = ["finished", g.system, g.data, g.variant, g.n]
         row += [";".join("" if s is None else str(s) for s in g.seeds)]
         row += [";".join(map(str, v)) for v in (g.params, g.trainable, g.model_bytes)]
+        row += [";".join(g.frame_sets)]
         for key in keys:
             stat = g.stats.get(key)
             row += (

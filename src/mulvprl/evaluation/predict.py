@@ -90,7 +90,7 @@ def evaluate(
     precision: str | int = "32-true",
     epsilons: tuple[float, ...] = DEFAULT_EPSILONS,
 ) -> Evaluation:
-    """Run `module` (in eval mode) over `split` of `datamodule` and measure it.
+    """Run `module` (in eval mode) over the common test frames of `split` and measure it.
 
     The metric references (constant steering, majority class) come from the training split, as
     in the training app's test.

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from mulvprl.datamodules import frames_record
 from mulvprl.evaluation.predict import Evaluation, SplitPredictions
 from mulvprl.tasks import COLL, STEER, TASK_NAMES, TESTING, VALIDATION
 
@@ -17,11 +18,13 @@ SPLIT_PREFIX = {TESTING: "test", VALIDATION: "val"}
 
 def metrics_record(evaluation: Evaluation, epsilons: tuple[float, ...]) -> dict[str, Any]:
     """metrics.json content: `<prefix>/<metric>` exactly as the training app names them, plus
-    the acc_ε list, the confusion matrix, the training-set references and sample counts."""
+    the scored frames (counts, fingerprint), the acc_ε list, the confusion matrix, the training-set
+    references and sample counts."""
     predictions = evaluation.predictions
     prefix = SPLIT_PREFIX[predictions.split]
     values = evaluation.metrics
     record: dict[str, Any] = {f"{prefix}/{k}": v for k, v in sorted(values.items())}
+    record |= {f"{prefix}/{k}": v for k, v in scored_frames(predictions).items()}
     record["split"] = predictions.split
     record["samples"] = {
         name: int((predictions.task == task).sum()) for task, name in TASK_NAMES.items()
@@ -42,6 +45,17 @@ def metrics_record(evaluation: Evaluation, epsilons: tuple[float, ...]) -> dict[
         }
     record["references"] = dict(evaluation.references)
     return record
+
+
+def scored_frames(predictions: SplitPredictions) -> dict[str, int | str]:
+    """Counts per task and fingerprint of the frames scored, as the training app records them."""
+    names = [f"{predictions.split}/{name}" for name in predictions.trajectories]
+    return frames_record(
+        [names[e] for e in predictions.experiment],
+        predictions.index,
+        predictions.task,
+        predictions.label,
+    )
 
 
 def write_predictions_csv(predictions: SplitPredictions, path: Path) -> Path:
