@@ -159,15 +159,17 @@ class NavigationDataModule(L.LightningDataModule):
     def predict_dataloader(self) -> DataLoader:
         return self._eval_loader(self._scored(TESTING))
 
-    def scored_frames(self, split: str = TESTING) -> dict[str, int | str]:
-        """Counts per task and the fingerprint of the frames `float_batches(split)` yields."""
+    def scored_frames(self, split: str = TESTING, samples: int | None = None) -> dict:
+        """Counts per task and the fingerprint of the frames `float_batches(split)` yields, or of
+        its first `samples` (a test limited to its first batches, `trainer.limit_test_batches`)."""
         dataset = self._scored(split)
         names = [f"{split}/{t.name}" for t in self._split(split)]
+        kept = slice(samples)
         return frames_record(
-            [names[e] for e in dataset.experiment],
-            dataset.index,
-            dataset.task_of_sample,
-            dataset.label,
+            [names[e] for e in dataset.experiment[kept]],
+            dataset.index[kept],
+            dataset.task_of_sample[kept],
+            dataset.label[kept],
         )
 
     def float_batches(

@@ -31,7 +31,8 @@ REQUIRED = [
 
 
 def test_smoke_pipeline_writes_metrics(compose_train, tmp_path: Path) -> None:
-    cfg = compose_train("debug=smoke")
+    # Every test batch: the first two hold collision frames only.
+    cfg = compose_train("debug=smoke", "trainer.limit_test_batches=null")
     run_dir = tmp_path / "run"
     metrics = train_app.train(cfg, run_dir)
     on_disk = json.loads((run_dir / "metrics.json").read_text())
@@ -49,6 +50,17 @@ def test_smoke_pipeline_writes_metrics(compose_train, tmp_path: Path) -> None:
 @pytest.mark.parametrize("name", EXPERIMENTS)
 def test_every_experiment_is_named_after_its_file(name: str) -> None:
     assert compose_config(f"experiment={name}", "data.root=/x").system == name
+
+
+def test_a_test_limited_to_its_first_batches_records_only_their_frames(
+    compose_train, tmp_path: Path
+) -> None:
+    cfg = compose_train("debug=smoke")  # 2 test batches of 8
+    metrics = train_app.train(cfg, tmp_path / "run")
+    assert (metrics["test/frames_coll"], metrics["test/frames_steer"]) == (16, 0)
+    everything = instantiate(cfg.data).scored_frames("testing")
+    assert metrics["test/frames_hash"] != everything["frames_hash"]
+    assert "test/steer_rmse" not in metrics
 
 
 def test_finished_run_is_not_retrained(compose_train, tmp_path: Path, monkeypatch) -> None:
@@ -102,7 +114,7 @@ def test_resume_after_crash_matches_uninterrupted_run(
         "trainer.max_epochs=2",
         "trainer.limit_train_batches=4",
         "trainer.limit_val_batches=2",
-        "trainer.limit_test_batches=2",
+        "trainer.limit_test_batches=null",  # the first batches hold collision frames only
         "trainer.deterministic=true",
         "callbacks.last_checkpoint.every_n_train_steps=2",
         "report=false",

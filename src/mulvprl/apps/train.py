@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import copy
 import logging
+import math
 import shutil
 import warnings
 from pathlib import Path
@@ -228,12 +229,20 @@ def train(cfg: DictConfig, run_dir: Path, timer: PhaseTimer | None = None) -> di
         "params/trainable": trainable_parameters(module),
         "checkpoints": best,
         **{k: float(v) for k, v in sorted(results.items())},
-        # Which frames were scored, so a comparison can tell whether two runs' numbers compare.
-        **{f"test/{k}": v for k, v in datamodule.scored_frames("testing").items()},
+        **{f"test/{k}": v for k, v in scored_frames(trainer, datamodule).items()},
     }
     if is_main:
         write_json_atomic(metrics_path, metrics)
     return metrics
+
+
+def scored_frames(trainer: pl.Trainer, datamodule: Any) -> dict[str, int | str]:
+    """Which test frames the metrics are over, so a comparison can tell whether two runs' numbers
+    compare: all of them, or the first batches of every process under `limit_test_batches`
+    (DistributedSampler deals sample i to process i mod world size)."""
+    batches = trainer.num_test_batches[0]
+    tested = batches * datamodule.eval_batch_size * trainer.world_size
+    return datamodule.scored_frames("testing", int(tested) if math.isfinite(tested) else None)
 
 
 def locked_train(
