@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from mulvprl.control import Controller, ControllerParams
@@ -40,6 +41,14 @@ def test_high_collision_probability_brings_the_drone_to_a_halt() -> None:
     assert stopped.forward_speed < 1e-9
     plain = Controller(ControllerParams(alpha=1.0, v_max=0.3, stop_threshold=None))
     assert plain(0.0, 0.6).forward_speed == pytest.approx(0.4 * 0.3)
+
+
+def test_a_collision_probability_of_exactly_the_threshold_stops() -> None:
+    """p ≥ 0.5 is a predicted collision everywhere (SPEC §3, evaluation)."""
+    below = float(np.nextafter(np.float32(0.5), np.float32(0)))
+    for p_coll, target in ((0.5, 0.0), (below, (1 - below) * 0.3)):
+        controller = Controller(ControllerParams(alpha=1.0, v_max=0.3, stop_threshold=0.5))
+        assert controller(0.0, p_coll).forward_speed == pytest.approx(target)
 
 
 def test_reset_starts_at_rest() -> None:

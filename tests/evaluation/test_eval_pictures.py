@@ -12,6 +12,7 @@ from matplotlib.image import imread
 
 from mulvprl.evaluation import (
     MissingExtraError,
+    collision_confusion,
     confusion_picture,
     embed_2d,
     metrics_record,
@@ -20,7 +21,7 @@ from mulvprl.evaluation import (
     steering_histogram,
 )
 from mulvprl.evaluation.predict import Evaluation
-from mulvprl.tasks import STEER
+from mulvprl.tasks import COLL, STEER
 
 
 def picture(path: Path) -> np.ndarray:
@@ -92,3 +93,17 @@ def test_metrics_record_names_metrics_as_the_training_app(tmp_path: Path) -> Non
     assert record["coll_confusion"]["matrix"] == [[3, 1], [0, 4]]
     assert record["coll_confusion"]["fp"] == 1
     assert record["samples"] == {"steer": 60, "coll": 20}
+    assert (record["test/frames_steer"], record["test/frames_coll"]) == (60, 20)
+    assert len(record["test/frames_hash"]) == 40
+
+
+def test_confusion_counts_p_of_exactly_one_half_as_a_collision() -> None:
+    predictions = synthetic_predictions()
+    coll = predictions.task == COLL
+    collisions = int(predictions.label[coll].sum())
+    predictions.coll_prob[coll] = 0.5
+    assert collision_confusion(predictions).tolist() == [[0, 20 - collisions], [0, collisions]]
+    predictions.coll_prob[coll] = np.nextafter(np.float32(0.5), np.float32(0))
+    assert collision_confusion(predictions).tolist() == [[20 - collisions, 0], [collisions, 0]]
+    predictions.coll_prob[:] = np.nan  # no collision head
+    assert collision_confusion(predictions) is None

@@ -20,8 +20,10 @@ class Command:
 class ControllerParams:
     """Algorithm 2's constants (SPEC §5); `v_max` is 0.3 m/s in the paper's Corridor 2.
 
-    `stop_threshold`: at p_coll ≥ this the speed target is 0, so the low-pass brings the drone
-    to a halt in front of an obstacle (the authors' flight script); None keeps the plain law.
+    `stop_threshold`: at p_coll ≥ this (p = 0.5 included, the rule that counts a predicted
+    collision everywhere) the speed target is 0, so the low-pass brings the drone to a halt in
+    front of an obstacle; None keeps the plain law of Algorithm 2. The stop is ours: the
+    authors' flight script declares `beta = 0.5` but never uses it (SPEC §5).
     """
 
     alpha: float = 0.2

@@ -7,6 +7,7 @@ from mulvprl.evaluation.predict import (
     EVAL_SPLITS,
     Evaluation,
     SplitPredictions,
+    collision_confusion,
     evaluate,
     precision_plugin,
 )
@@ -18,6 +19,7 @@ __all__ = [
     "Evaluation",
     "MissingExtraError",
     "SplitPredictions",
+    "collision_confusion",
     "confusion_picture",
     "embed_2d",
     "evaluate",

@@ -12,14 +12,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import torch
-import torchmetrics as tm
 from lightning.fabric.utilities.exceptions import MisconfigurationException
 from lightning.pytorch import LightningModule, Trainer
 from lightning.pytorch.plugins.precision import Precision
 
 from mulvprl.datamodules import NavigationDataModule, read_split
 from mulvprl.errors import MulvprlError
-from mulvprl.metrics import NavigationMetrics
+from mulvprl.metrics import COLLISION_THRESHOLD, NavigationMetrics
 from mulvprl.tasks import COLL, STEER, TESTING, VALIDATION
 
 EVAL_SPLITS = (TESTING, VALIDATION)
@@ -107,7 +106,6 @@ def evaluate(
     captured: list[dict[str, torch.Tensor]] = []
     hook = _capture_projections(module, captured)
     metrics: NavigationMetrics | None = None
-    confusion = tm.classification.BinaryConfusionMatrix().to(device)
     try:
         with torch.no_grad():
             for batch in batches_of_split:
@@ -117,10 +115,6 @@ def evaluate(
                     if metrics is None:
                         metrics = _metrics(outputs, epsilons, references, device)
                     metrics.update(outputs, batch)
-                coll = batch["task"] == COLL
-                if "coll" in outputs and coll.any():
-                    prob = torch.sigmoid(outputs["coll"][coll].float())
-                    confusion.update(prob, batch["label"][coll].long())
                 batches.append(_per_sample(outputs, batch))
     finally:
         if hook is not None:
@@ -129,9 +123,25 @@ def evaluate(
         raise MulvprlError(f"split={split!r}: the split has no samples")
     values = {k: float(v) for k, v in metrics.compute().items()}
     predictions = _collect(batches, captured, split, datamodule)
-    has_coll = bool(np.isfinite(predictions.coll_prob).any())
-    matrix = confusion.compute().cpu().numpy().astype(np.int64) if has_coll else None
-    return Evaluation(predictions, values, matrix, references)
+    return Evaluation(predictions, values, collision_confusion(predictions), references)
+
+
+def collision_confusion(predictions: SplitPredictions) -> np.ndarray | None:
+    """[[tn, fp], [fn, tp]] over the collision samples, p ≥ 0.5 counted as a predicted collision,
+    as the metrics count it (`mulvprl.metrics.COLLISION_THRESHOLD`; torchmetrics' confusion matrix
+    would count p = 0.5 as no collision); None without a collision head."""
+    coll = (predictions.task == COLL) & np.isfinite(predictions.coll_prob)
+    if not coll.any():
+        return None
+    truth = predictions.label[coll] >= 0.5  # 0/1 labels
+    positive = predictions.coll_prob[coll] >= COLLISION_THRESHOLD
+    return np.array(
+        [
+            [np.sum(~truth & ~positive), np.sum(~truth & positive)],
+            [np.sum(truth & ~positive), np.sum(truth & positive)],
+        ],
+        dtype=np.int64,
+    )
 
 
 def _metrics(
