@@ -15,7 +15,7 @@ from mulvprl.errors import CheckpointError, MulvprlError
 from mulvprl.lightning_modules.base import OptimizerFactory, PolicyStage
 from mulvprl.lightning_modules.feature_cache import FeatureCache
 from mulvprl.losses import MulSLLoss
-from mulvprl.models import StreamParts, TaskHeads, stream_parts_of
+from mulvprl.models import StreamParts, TaskHeads, ViewAugment, stream_parts_of
 from mulvprl.precision import at_least_float32
 
 HEAD_INPUTS = ("output", "state")
@@ -32,6 +32,9 @@ class SupervisedStage(PolicyStage):
     With `freeze_backbone` (stage II) the backbone is loaded
     from the stage-I checkpoint, takes no gradient and stays in eval mode, so BN statistics and
     dropout are fixed; otherwise (one-stage systems) it trains end to end.
+
+    `augment` transforms the frames of training batches only (DroNet+SL's shifts and
+    rotations); validation, testing and `forward` see the frames as they are.
 
     A frozen backbone's features are cached per training and validation sample
     (`cache_features`, `FeatureCache`): computed once when training starts (validation: in the
@@ -51,16 +54,23 @@ class SupervisedStage(PolicyStage):
         l2: float = 0.0,
         head_input: str = "output",
         cache_features: bool = True,
+        augment: ViewAugment | None = None,
     ) -> None:
         if head_input not in HEAD_INPUTS:
             raise MulvprlError(f"head_input={head_input!r}: expected one of {HEAD_INPUTS}")
+        if augment is not None and cache_features and freeze_backbone:
+            raise MulvprlError(
+                "augment: cached features of a frozen backbone cannot see augmented frames "
+                "(set cache_features: false)"
+            )
         if not isinstance(heads, nn.Module):
             heads = heads(in_dim=backbone.out_dim)
         super().__init__(tuple(heads.tasks), optimizer=optimizer, lr_decay=lr_decay, l2=l2)
-        self.save_hyperparameters(ignore=["backbone", "heads", "optimizer", "loss"])
+        self.save_hyperparameters(ignore=["backbone", "heads", "optimizer", "loss", "augment"])
         self.backbone = backbone
         self.heads = heads
         self.loss = MulSLLoss() if loss is None else loss
+        self.augment = augment
         self.freeze_backbone = freeze_backbone
         self.head_input = head_input
         self.cache_features = cache_features and freeze_backbone
@@ -152,6 +162,8 @@ class SupervisedStage(PolicyStage):
 
     def training_loss(self, batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
         """The MulSL loss and its parts for one batch, at the current epoch."""
+        if self.augment is not None and self.training:
+            batch = {**batch, "frames": self.augment(batch["frames"])}
         outputs = self.run_heads(self.batch_features(batch, "train"))
         return self.loss(
             outputs.get("steer"),

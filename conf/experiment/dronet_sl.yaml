@@ -1,6 +1,7 @@
 # @package _global_
 # DroNet+SL (Loquercio et al. 2018): ResNet8 with DroNet's tail (ReLU, Dropout) and two Linear(·, 1)
-# heads on the present frame; one stage MSE + β·BCE with DroNet's hard mining (hparams/dronet).
+# heads on the present frame; one stage MSE + β·BCE with DroNet's hard mining (hparams/dronet)
+# and augmentation.
 defaults:
   - /hparams/dronet@hparams
   - /encoder/dronet@backbone.encoder
@@ -22,3 +23,6 @@ stages:
     module:
       # A partial: sized from the backbone's flattened features (6272 at 200×200).
       heads: {_target_: mulvprl.models.TaskHeads, _partial_: true, tasks: [steer, coll]}
+      # DroNet's cnn.py: ImageDataGenerator(rotation_range=0.2, width_shift_range=0.2,
+      # height_shift_range=0.2), training batches only.
+      augment: {_target_: mulvprl.models.ViewAugment, shift: 0.2, rotation: 0.2, brightness: 0.0, contrast: 0.0}

@@ -7,10 +7,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from shared import TINY_SIZE
+from hydra.utils import instantiate
+from shared import TINY_SIZE, compose_config
 from torch import nn
 
 from mulvprl.datamodules import Preprocess, SequenceDataset, open_frame_cache, read_split
+from mulvprl.errors import MulvprlError
 from mulvprl.lightning_modules import SupervisedStage, TwoViewStage
 from mulvprl.models import (
     ContrastiveEncoder,
@@ -56,6 +58,64 @@ def test_a_pure_shift_moves_the_image() -> None:
     column = int(moved.sum(0).argmax())
     # grid_sample reads the input at x + 2·shift·u (normalised), i.e. the line moves by −shift·u·W.
     assert column == round(4 - 0.25 * float(u[0, 1]) * 8)
+
+
+def test_dronet_augments_its_training_frames_as_its_code() -> None:
+    """DroNet's cnn.py: rotation_range=0.2 (degrees), width/height_shift_range=0.2 (fractions)."""
+    cfg = compose_config("experiment=dronet_sl", "data=dronet", "data.root=/x")
+    augment = instantiate(cfg.stages.train.module.augment)
+    assert (augment.shift, augment.rotation, augment.brightness, augment.contrast) == (
+        0.2,
+        0.2,
+        0.0,
+        0.0,
+    )
+    u = torch.rand(20_000, 5, generator=torch.Generator().manual_seed(0)) * 2 - 1
+    theta = augment.affine(u)
+    degrees = torch.rad2deg(torch.atan2(theta[:, 1, 0], theta[:, 0, 0])).abs()
+    shifts = (theta[:, :, 2] / 2).abs()  # fractions of the width and height
+    assert 0.199 < degrees.max() <= 0.2 + 1e-6 and 0.199 < shifts.max() <= 0.2 + 1e-6
+    # Applied: a vertical line at column 100 of a 200-wide frame moves by at most 20 % = 40 px.
+    frames = torch.zeros(400, 1, 1, 40, 200)
+    frames[..., 100] = 1.0
+    columns = augment(frames, torch.Generator().manual_seed(1))[:, 0, 0].sum(1).argmax(1)
+    moved = (columns - 100).abs()
+    assert 38 <= moved.max() <= 40 and (moved > 0).float().mean() > 0.9
+
+
+class _MarkFrames(nn.Module):
+    """An augmentation that adds 1 to every frame and counts its calls."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.calls = 0
+
+    def forward(self, frames: torch.Tensor) -> torch.Tensor:
+        self.calls += 1
+        return frames + 1.0
+
+
+def test_supervised_augmentation_applies_to_training_batches_only() -> None:
+    backbone = FrameSequenceEncoder(nn.Flatten(), LastFrame(6))
+    heads = TaskHeads(6, ("steer",))
+    augment = _MarkFrames()
+    stage = SupervisedStage(
+        backbone, heads, torch.optim.Adam, freeze_backbone=False, augment=augment
+    )
+    frames = torch.rand(4, 1, 1, 2, 3)
+    batch = {"frames": frames, "label": torch.zeros(4), "task": torch.zeros(4, dtype=torch.long)}
+    expected = heads(backbone(frames + 1.0))["steer"].square().mean()
+    torch.testing.assert_close(stage.train().training_loss(batch)["mse"], expected)
+    assert augment.calls == 1
+    stage.eval()
+    stage.validation_step(batch, 0)
+    stage.test_step(batch, 0)
+    torch.testing.assert_close(stage(frames)["steer"], heads(backbone(frames))["steer"])
+    plain = heads(backbone(frames))["steer"].square().mean()
+    torch.testing.assert_close(stage.training_loss(batch)["mse"], plain)
+    assert augment.calls == 1
+    with pytest.raises(MulvprlError, match="augment: cached features of a frozen backbone"):
+        SupervisedStage(backbone, heads, torch.optim.Adam, augment=augment)
 
 
 def test_label_seq_holds_the_labels_of_the_observed_frames(tiny_sim_root: Path, tmp_path) -> None:
