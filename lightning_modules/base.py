@@ -8,22 +8,36 @@ from collections.abc import Callable, Iterable
 import lightning.pytorch as pl
 import torch
 
+from mulvprl.errors import MulvprlError
 from mulvprl.metrics import NavigationMetrics
 from mulvprl.models import keras_l2_to_weight_decay, weight_decay_groups
 from mulvprl.optim import keras_inverse_time_decay
 
 OptimizerFactory = Callable[[Iterable], torch.optim.Optimizer]
+SchedulerFactory = Callable[[torch.optim.Optimizer], torch.optim.lr_scheduler.LRScheduler]
 
 
 class StageModule(pl.LightningModule):
     """Base of all stages: the optimiser over the trainable parameters, with the Keras L2 `l2` on
-    the kernels its parts name (`l2_kernels()`), and `lr_decay` applied every step."""
+    the kernels its parts name (`l2_kernels()`), and `lr_decay` applied every step; or, instead of
+    the Keras decay, a `scheduler` stepped every epoch (DeepExplorer's StepLR)."""
 
-    def __init__(self, optimizer: OptimizerFactory, lr_decay: float = 0.0, l2: float = 0.0) -> None:
+    def __init__(
+        self,
+        optimizer: OptimizerFactory,
+        lr_decay: float = 0.0,
+        l2: float = 0.0,
+        scheduler: SchedulerFactory | None = None,
+    ) -> None:
         super().__init__()
+        if scheduler is not None and lr_decay:
+            raise MulvprlError(
+                f"lr_decay={lr_decay} and a scheduler: expected one learning-rate schedule"
+            )
         self.optimizer_factory = optimizer
         self.lr_decay = lr_decay
         self.l2 = l2
+        self.scheduler_factory = scheduler
 
     def configure_optimizers(self) -> dict:
         kernels = [
@@ -31,11 +45,14 @@ class StageModule(pl.LightningModule):
         ]
         groups = weight_decay_groups(self, kernels, keras_l2_to_weight_decay(self.l2))
         optimizer = self.optimizer_factory(groups)
-        scheduler = keras_inverse_time_decay(optimizer, self.lr_decay)
-        return {
-            "optimizer": optimizer,
-            "lr_scheduler": {"scheduler": scheduler, "interval": "step"},
-        }
+        if self.scheduler_factory is not None:
+            schedule = {"scheduler": self.scheduler_factory(optimizer), "interval": "epoch"}
+        else:
+            schedule = {
+                "scheduler": keras_inverse_time_decay(optimizer, self.lr_decay),
+                "interval": "step",
+            }
+        return {"optimizer": optimizer, "lr_scheduler": schedule}
 
 
 class PolicyStage(StageModule):
@@ -52,8 +69,9 @@ class PolicyStage(StageModule):
         optimizer: OptimizerFactory,
         lr_decay: float = 0.0,
         l2: float = 0.0,
+        scheduler: SchedulerFactory | None = None,
     ) -> None:
-        super().__init__(optimizer=optimizer, lr_decay=lr_decay, l2=l2)
+        super().__init__(optimizer=optimizer, lr_decay=lr_decay, l2=l2, scheduler=scheduler)
         self.metrics = NavigationMetrics(tuple(tasks))
 
     def validation_step(self, batch: dict[str, torch.Tensor], batch_idx: int) -> None:

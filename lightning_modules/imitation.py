@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import torch
 
-from mulvprl.lightning_modules.base import OptimizerFactory, PolicyStage
+from mulvprl.lightning_modules.base import OptimizerFactory, PolicyStage, SchedulerFactory
 from mulvprl.losses import DeepExplorerLoss
 from mulvprl.models import DeepExplorerNet, StreamParts
 from mulvprl.tasks import STEER
@@ -24,9 +24,12 @@ class ImitationStage(PolicyStage):
         loss: DeepExplorerLoss | None = None,
         lr_decay: float = 0.0,
         l2: float = 0.0,
+        scheduler: SchedulerFactory | None = None,
     ) -> None:
-        super().__init__(network.tasks, optimizer=optimizer, lr_decay=lr_decay, l2=l2)
-        self.save_hyperparameters(ignore=["network", "optimizer", "loss"])
+        super().__init__(
+            network.tasks, optimizer=optimizer, lr_decay=lr_decay, l2=l2, scheduler=scheduler
+        )
+        self.save_hyperparameters(ignore=["network", "optimizer", "loss", "scheduler"])
         self.network = network
         self.loss = DeepExplorerLoss() if loss is None else loss
 

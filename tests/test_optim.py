@@ -42,3 +42,13 @@ def test_negative_decay_is_rejected():
     opt = torch.optim.SGD([torch.nn.Parameter(torch.zeros(1))], lr=1.0)
     with pytest.raises(MulvprlError, match="decay"):
         keras_inverse_time_decay(opt, decay=-1e-4)
+
+
+def test_a_stage_takes_one_learning_rate_schedule():
+    from functools import partial
+
+    from mulvprl.lightning_modules.base import StageModule
+
+    step_lr = partial(torch.optim.lr_scheduler.StepLR, step_size=40)
+    with pytest.raises(MulvprlError, match=r"lr_decay=1e-05 and a scheduler"):
+        StageModule(torch.optim.Adam, lr_decay=1e-5, scheduler=step_lr)

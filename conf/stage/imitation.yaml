@@ -7,8 +7,8 @@ module:
     feature_weight: ${hp.feature_weight}
     detach_target: true
   l2: ${hp.l2}
-  optimizer: {_target_: torch.optim.Adam, _partial_: true, lr: "${hp.train.lr}"}
-  lr_decay: ${hp.train.lr_decay}
+  optimizer: {_target_: torch.optim.Adam, _partial_: true, lr: "${hp.train.lr}", amsgrad: true}
+  scheduler: {_target_: torch.optim.lr_scheduler.StepLR, _partial_: true, step_size: "${hp.train.step_size}", gamma: "${hp.train.gamma}"}
 monitor: val/loss
 trainer:
   max_epochs: ${hp.train.epochs}

@@ -27,7 +27,10 @@ def test_quickstart_sizes_train_without_checkpointing(
 
 def test_checkpointed_training_runs_end_to_end(compose_train, tmp_path: Path) -> None:
     cfg = compose_train(
-        "debug=smoke", "experiment=deepexplorer_mulvprl", "memory.checkpointing=always"
+        "debug=smoke",
+        "experiment=deepexplorer_mulvprl",
+        "memory.checkpointing=always",
+        "trainer.limit_test_batches=null",  # the first batches hold collision frames only
     )
     metrics = train_app.train(cfg, tmp_path / "run")
     assert metrics["test/steer_rmse"] >= 0

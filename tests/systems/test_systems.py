@@ -98,6 +98,29 @@ def test_dataset_hyperparameters_are_selected_and_overridable(data: str) -> None
         assert cfg.stages.train.trainer.max_epochs == 100
 
 
+@pytest.mark.parametrize("data", ["hdin", "dronet", "sim"])
+@pytest.mark.parametrize("name", ["deepexplorer_sil", "deepexplorer_mulvprl"])
+def test_deepexplorer_trains_with_its_sources_optimiser(name: str, data: str) -> None:
+    """DeepExplorer's train_explorer.py: Adam(5e-4, betas (0.9, 0.999), amsgrad, no weight
+    decay), StepLR(step 40, γ 0.5) once per epoch."""
+    _, module = final_module(name, f"data={data}")
+    config = module.configure_optimizers()
+    optimizer, schedule = config["optimizer"], config["lr_scheduler"]
+    assert type(optimizer) is torch.optim.Adam
+    for group in optimizer.param_groups:
+        assert (group["lr"], group["betas"], group["amsgrad"]) == (5e-4, (0.9, 0.999), True)
+        assert group["weight_decay"] == 0
+    assert schedule["interval"] == "epoch"
+    scheduler = schedule["scheduler"]
+    assert type(scheduler) is torch.optim.lr_scheduler.StepLR
+    lrs = []
+    for _ in range(81):
+        lrs.append(optimizer.param_groups[0]["lr"])
+        optimizer.step()
+        scheduler.step()
+    assert (lrs[39], lrs[40], lrs[79], lrs[80]) == (5e-4, 2.5e-4, 2.5e-4, 1.25e-4)
+
+
 def _tiny_batch(cfg, size: int) -> dict[str, torch.Tensor]:
     datamodule = instantiate(cfg.data, batch_size=size)
     datamodule.setup("fit")

@@ -1,7 +1,9 @@
 """DeepExplorer (He et al. 2023) adapted to steering regression, as the paper retrains it.
 
 An encoder gives z_t per frame, a temporal model and a predictor give the prospective z'_{t+1},
-and a head regresses steering from [z_t ⊕ z'_{t+1}]. Training adds MSE(z'_{t+1}, Enc(x_{t+1})).
+and a head regresses steering from [z_t ⊕ z'_{t+1}]. Training also predicts every observed frame's
+embedding from the state before it and regresses steering from every pair of consecutive observed
+frames (`mulvprl.losses.deepexplorer_loss`).
 """
 
 from __future__ import annotations
@@ -9,6 +11,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
+from mulvprl.errors import MulvprlError
 from mulvprl.models.sequence import encode_frames
 from mulvprl.models.streaming import StreamParts
 
@@ -54,19 +57,34 @@ class DeepExplorerNet(nn.Module):
     def forward(
         self, frames: torch.Tensor, future: torch.Tensor | None = None
     ) -> dict[str, torch.Tensor]:
-        """{"steer": (B,), "predicted": z'_{t+1} (B, D)} and, given the future frame,
-        "future": its embedding Enc(x_{t+1}) (B, D), from the same encoder pass."""
+        """{"steer": (B,), "predicted": z'_{t+n} (B, D)}; given the future frame (training), also
+        what DeepExplorer's loss needs (`train/utils.py` of its code, for T observed frames):
+        "future": Enc(x_{t+n}) (B, D), from the same encoder pass; "step_predicted" (B, T−1, D):
+        the prediction of each later observed frame's embedding from the state before it,
+        against "step_observed" (B, T−1, D), those embeddings; "step_steer" (B, T−1): the head on
+        each pair of consecutive observed frames [z_i ⊕ z_{i+1}], the action taken at frame i."""
         b, t = frames.shape[:2]
+        if future is not None and t < 2:
+            raise MulvprlError(
+                f"DeepExplorer training needs at least 2 observed frames, got {t} "
+                "(data.history >= 1)"
+            )
         if future is None:
-            embedded = encode_frames(self.encoder, frames)
-        else:
-            everything = self.encoder(torch.cat([frames.flatten(0, 1), future], dim=0))
-            observed, future_embedding = everything.split([b * t, b], dim=0)
-            embedded = observed.unflatten(0, (b, t))
-        out = self.from_embeddings(embedded)
-        if future is not None:
-            out["future"] = future_embedding
-        return out
+            return self.from_embeddings(encode_frames(self.encoder, frames))
+        everything = self.encoder(torch.cat([frames.flatten(0, 1), future], dim=0))
+        observed, future_embedding = everything.split([b * t, b], dim=0)
+        embedded = observed.unflatten(0, (b, t))
+        every_step = self.predictor(self.temporal.steps(embedded))
+        predicted = every_step[:, -1]
+        pairs = self.head(embedded[:, :-1].flatten(0, 1), embedded[:, 1:].flatten(0, 1))
+        return {
+            "steer": self.head(embedded[:, -1], predicted),
+            "predicted": predicted,
+            "future": future_embedding,
+            "step_predicted": every_step[:, :-1],
+            "step_observed": embedded[:, 1:],
+            "step_steer": pairs.unflatten(0, (b, t - 1)),
+        }
 
     def from_embeddings(self, embedded: torch.Tensor) -> dict[str, torch.Tensor]:
         """(B, T, D) frame embeddings → {"steer": (B,), "predicted": z'_{t+1} (B, D)}."""

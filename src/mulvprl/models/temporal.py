@@ -1,4 +1,5 @@
-"""Temporal models: (B, T, D) per-frame embeddings → (B, H) state of the last frame."""
+"""Temporal models: (B, T, D) per-frame embeddings → (B, H) state of the last frame (and, for the
+recurrent ones, `steps`: the state after every frame)."""
 
 from __future__ import annotations
 
@@ -25,6 +26,10 @@ class GRUTemporal(nn.Module):
         _, h = self.gru(x)
         return h[-1]
 
+    def steps(self, x: torch.Tensor) -> torch.Tensor:
+        """(B, T, H): the state after every frame (DeepExplorer's per-step predictions)."""
+        return self.gru(x)[0]
+
     def step(self, x: torch.Tensor, h: torch.Tensor | None = None) -> torch.Tensor:
         """Advance the state by one frame (B, D) for streaming inference; h=None starts at zero."""
         _, h_next = self.gru(x.unsqueeze(1), None if h is None else h.unsqueeze(0))
@@ -42,6 +47,10 @@ class LSTMTemporal(nn.Module):
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         _, (h, _) = self.lstm(x)
         return h[-1]
+
+    def steps(self, x: torch.Tensor) -> torch.Tensor:
+        """(B, T, H): the top layer's state after every frame."""
+        return self.lstm(x)[0]
 
 
 class LastFrame(nn.Module):
