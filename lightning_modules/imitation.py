@@ -11,10 +11,10 @@ from mulvprl.tasks import STEER
 
 
 class ImitationStage(PolicyStage):
-    """One stage, end to end, with `loss` (default: λ = 1, target detached): MSE(steering) on the
-    steering samples + λ·MSE between the predicted z'_{t+1} and the encoder's embedding of the
-    batch's future frame, over every sequence (the next-frame prediction needs no label).
-    DeepExplorer+SIL and DeepExplorer_MulVPRL.
+    """One stage, end to end, with `loss`, DeepExplorer's (`DeepExplorerLoss`): steering from every
+    pair of consecutive observed frames and from [z_t ⊕ z'_{t+n}] on the steering samples, and
+    the predicted embeddings of the later observed frames and of the batch's future frame over
+    every sequence (predicting a frame needs no label). DeepExplorer+SIL and DeepExplorer_MulVPRL.
     """
 
     def __init__(
@@ -42,11 +42,19 @@ class ImitationStage(PolicyStage):
         return self.network.stream_parts().then(lambda out: {"steer": out["steer"]})
 
     def training_loss(self, batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
-        """The imitation loss and its parts ({"loss", "mse", "feature"}) for one batch."""
+        """The loss and its parts ({"loss", "mse", "step_mse", "step_feature", "feature"})."""
         out = self.network(batch["frames"], batch["future"])
         steer = batch["task"] == STEER
         return self.loss(
-            out["steer"][steer], batch["label"][steer], out["predicted"], out["future"]
+            out["steer"][steer],
+            batch["label"][steer],
+            out["step_steer"][steer],
+            # The steering of each pair's earlier frame: the action taken there.
+            batch["label_seq"][steer, :-1],
+            out["step_predicted"],
+            out["step_observed"],
+            out["predicted"],
+            out["future"],
         )
 
     def training_step(self, batch: dict[str, torch.Tensor], batch_idx: int) -> torch.Tensor:

@@ -4,11 +4,9 @@
 # The paper gives no epoch count for the retraining: 100 as for DroNet (DeepExplorer's code trains
 # 71). `sim` is ours.
 hdin: &deepexplorer
-  feature_weight: 1.0
   l2: 0.0
   train: {lr: 5.0e-4, step_size: 40, gamma: 0.5, epochs: 100}
 dronet: *deepexplorer
 sim:
-  feature_weight: 1.0
   l2: 0.0
   train: {lr: 5.0e-4, step_size: 40, gamma: 0.5, epochs: 8}

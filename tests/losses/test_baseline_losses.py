@@ -85,27 +85,77 @@ def test_positiveness_ignores_opposite_turns():
     torch.testing.assert_close(loss, soft_contrast_loop(a, c, lambda i, j: float(i == j), TAU))
 
 
-def test_deepexplorer_matches_loop_and_detaches_target_by_default():
+def _deepexplorer_inputs(steering: int = 2, sequences: int = 3, pairs: int = 2, dim: int = 2):
     g = torch.Generator().manual_seed(0)
-    pred = torch.randn(3, 1, generator=g, requires_grad=True)
-    label = torch.rand(3, generator=g)
-    z_pred = torch.randn(5, 4, generator=g, requires_grad=True)
-    z_true = torch.randn(5, 4, generator=g, requires_grad=True)
-    out = deepexplorer_loss(pred, label, z_pred, z_true, feature_weight=0.3)
-    mse = sum((pred[i, 0] - label[i]) ** 2 for i in range(3)) / 3
-    feat = sum((z_pred[i, d] - z_true[i, d]) ** 2 for i in range(5) for d in range(4)) / 20
-    torch.testing.assert_close(out["mse"], mse)
-    torch.testing.assert_close(out["feature"], feat)
-    torch.testing.assert_close(out["loss"], mse + 0.3 * feat)
+
+    def draw(*shape):
+        return torch.randn(*shape, generator=g, dtype=torch.float64).requires_grad_()
+
+    return {
+        "steer_pred": draw(steering),
+        "steer_label": torch.rand(steering, generator=g, dtype=torch.float64),
+        "step_steer_pred": draw(steering, pairs),
+        "step_steer_label": torch.rand(steering, pairs, generator=g, dtype=torch.float64),
+        "step_predicted": draw(sequences, pairs, dim),
+        "step_observed": draw(sequences, pairs, dim),
+        "predicted_feature": draw(sequences, dim),
+        "actual_feature": draw(sequences, dim),
+    }
+
+
+def test_deepexplorer_loss_by_hand():
+    """Two steering sequences of 3 observed frames (2 pairs); 1-d features."""
+    out = deepexplorer_loss(
+        steer_pred=torch.tensor([0.5, -0.5]),
+        steer_label=torch.tensor([0.0, 0.0]),
+        step_steer_pred=torch.tensor([[1.0, 0.0], [0.0, 0.0]]),
+        step_steer_label=torch.tensor([[0.0, 0.0], [0.0, 2.0]]),
+        step_predicted=torch.tensor([[[1.0], [2.0]], [[0.0], [0.0]]]),
+        step_observed=torch.tensor([[[0.0], [0.0]], [[0.0], [3.0]]]),
+        predicted_feature=torch.tensor([[1.0], [1.0]]),
+        actual_feature=torch.tensor([[0.0], [2.0]]),
+    )
+    assert out["mse"].item() == pytest.approx((0.25 + 0.25) / 2)
+    assert out["step_mse"].item() == pytest.approx((1 + 0 + 0 + 4) / 4)
+    assert out["step_feature"].item() == pytest.approx((1 + 4 + 0 + 9) / 4)
+    assert out["feature"].item() == pytest.approx((1 + 1) / 2)
+    assert out["loss"].item() == pytest.approx(0.25 + 1.25 + 3.5 + 1.0)
+
+
+def test_deepexplorer_loss_matches_loops_and_detaches_no_target():
+    x = _deepexplorer_inputs(steering=2, sequences=3, pairs=2, dim=4)
+    out = deepexplorer_loss(**x)
+    mse = sum((x["steer_pred"][i] - x["steer_label"][i]) ** 2 for i in range(2)) / 2
+    step_mse = sum(
+        (x["step_steer_pred"][i, p] - x["step_steer_label"][i, p]) ** 2
+        for i in range(2)
+        for p in range(2)
+    ) / (2 * 2)
+    # The source's my_feat_pred_loss: mean over the feature, then over rows (B·(T−1) of them).
+    step_rows = [
+        ((x["step_predicted"][i, p] - x["step_observed"][i, p]) ** 2).mean()
+        for i in range(3)
+        for p in range(2)
+    ]
+    rows = [((x["predicted_feature"][i] - x["actual_feature"][i]) ** 2).mean() for i in range(3)]
+    expected = {
+        "mse": mse,
+        "step_mse": step_mse,
+        "step_feature": sum(step_rows) / len(step_rows),
+        "feature": sum(rows) / len(rows),
+    }
+    for key, value in expected.items():
+        torch.testing.assert_close(out[key], value)
+    torch.testing.assert_close(out["loss"], sum(expected.values()))
     out["loss"].backward()
-    assert z_true.grad is None and z_pred.grad is not None
-    both = deepexplorer_loss(pred, label, z_pred, z_true, detach_target=False)
-    both["loss"].backward()
-    assert z_true.grad is not None and z_true.grad.abs().sum() > 0
+    for key in ("step_observed", "actual_feature", "step_predicted", "predicted_feature"):
+        assert x[key].grad is not None and x[key].grad.abs().sum() > 0, key
 
 
-def test_deepexplorer_without_steering_samples_keeps_the_feature_term():
-    z_pred = torch.randn(2, 4, requires_grad=True)
-    out = deepexplorer_loss(torch.zeros(0, 1), torch.zeros(0), z_pred, torch.zeros(2, 4))
-    assert out["mse"].item() == 0.0
-    torch.testing.assert_close(out["loss"], out["feature"])
+def test_deepexplorer_without_steering_samples_keeps_the_feature_terms():
+    x = _deepexplorer_inputs(steering=0)
+    out = deepexplorer_loss(**x)
+    assert out["mse"].item() == 0.0 and out["step_mse"].item() == 0.0
+    torch.testing.assert_close(out["loss"], out["feature"] + out["step_feature"])
+    out["loss"].backward()
+    assert x["predicted_feature"].grad.abs().sum() > 0

@@ -13,9 +13,11 @@ from torch import nn
 
 from mulvprl.datamodules import Preprocess, SequenceDataset, open_frame_cache, read_split
 from mulvprl.errors import MulvprlError
-from mulvprl.lightning_modules import SupervisedStage, TwoViewStage
+from mulvprl.lightning_modules import ImitationStage, SupervisedStage, TwoViewStage
 from mulvprl.models import (
     ContrastiveEncoder,
+    DeepExplorerHead,
+    DeepExplorerNet,
     FrameSequenceEncoder,
     GRUTemporal,
     KerasLinear,
@@ -26,7 +28,7 @@ from mulvprl.models import (
     TaskHeads,
     ViewAugment,
 )
-from mulvprl.tasks import STEER
+from mulvprl.tasks import COLL, STEER
 
 
 def test_views_share_one_transform_across_the_frames_of_a_sequence() -> None:
@@ -116,6 +118,45 @@ def test_supervised_augmentation_applies_to_training_batches_only() -> None:
     assert augment.calls == 1
     with pytest.raises(MulvprlError, match="augment: cached features of a frozen backbone"):
         SupervisedStage(backbone, heads, torch.optim.Adam, augment=augment)
+
+
+def test_imitation_stage_trains_deepexplorers_four_terms() -> None:
+    """Against a loop over DeepExplorer's terms for T = 3 observed frames (2 consecutive pairs)."""
+    torch.manual_seed(0)
+    encoder = nn.Sequential(nn.Flatten(), nn.Linear(6, 4))
+    network = DeepExplorerNet(encoder, GRUTemporal(4, 5), nn.Linear(5, 4), DeepExplorerHead(4, 3))
+    stage = ImitationStage(network, torch.optim.Adam).eval()  # BN of the head: running stats
+    frames, future = torch.rand(4, 3, 1, 2, 3), torch.rand(4, 1, 2, 3)
+    task = torch.tensor([STEER, STEER, COLL, STEER])
+    batch = {
+        "frames": frames,
+        "future": future,
+        "label": torch.rand(4),
+        "label_seq": torch.rand(4, 3),
+        "task": task,
+    }
+    out = stage.training_loss(batch)
+    with torch.no_grad():
+        z = encoder(frames.flatten(0, 1)).unflatten(0, (4, 3))
+        predicted = network.predictor(network.temporal.gru(z)[0])  # z' of frames 1, 2 and t+n
+        head = network.head
+        steer = [r for r in range(4) if task[r] == STEER]
+        mse = [(head(z[r, -1:], predicted[r, -1:]) - batch["label"][r]) ** 2 for r in steer]
+        step_mse = [
+            (head(z[r, i : i + 1], z[r, i + 1 : i + 2]) - batch["label_seq"][r, i]) ** 2
+            for r in steer
+            for i in range(2)
+        ]
+        step_feature = ((predicted[:, :2] - z[:, 1:]) ** 2).mean()
+        feature = ((predicted[:, -1] - encoder(future)) ** 2).mean()
+    torch.testing.assert_close(out["mse"], torch.stack(mse).mean())
+    torch.testing.assert_close(out["step_mse"], torch.stack(step_mse).mean())
+    torch.testing.assert_close(out["step_feature"], step_feature)
+    torch.testing.assert_close(out["feature"], feature)
+    expected = out["mse"] + out["step_mse"] + out["step_feature"] + out["feature"]
+    torch.testing.assert_close(out["loss"], expected)
+    # The policy is the same prediction from the state after the last observed frame.
+    torch.testing.assert_close(stage(frames)["steer"], head(z[:, -1], predicted[:, -1]))
 
 
 def test_label_seq_holds_the_labels_of_the_observed_frames(tiny_sim_root: Path, tmp_path) -> None:

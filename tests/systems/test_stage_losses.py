@@ -133,10 +133,20 @@ def test_imitation_stage_trains_with_its_loss_module(compose_train, monkeypatch)
 
     out = module.network(batch["frames"], batch["future"])
     steer = batch["task"] == STEER
+    step_labels = batch["label_seq"][steer, :-1]
     expected = module.loss(
-        out["steer"][steer], batch["label"][steer], out["predicted"], out["future"]
+        out["steer"][steer],
+        batch["label"][steer],
+        out["step_steer"][steer],
+        step_labels,
+        out["step_predicted"],
+        out["step_observed"],
+        out["predicted"],
+        out["future"],
     )
     torch.testing.assert_close(parts["loss"], expected["loss"], rtol=0, atol=0)
     mse = (out["steer"][steer] - batch["label"][steer]).square().mean()
+    step_mse = (out["step_steer"][steer] - step_labels).square().mean()
+    step_feature = (out["step_predicted"] - out["step_observed"]).square().mean()
     feature = (out["predicted"] - out["future"]).square().mean()
-    torch.testing.assert_close(parts["loss"], mse + feature)
+    torch.testing.assert_close(parts["loss"], step_mse + step_feature + mse + feature)

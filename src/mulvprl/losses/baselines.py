@@ -14,10 +14,8 @@ Our readings of the papers where they leave room:
   consecutive steering labels form a vector, w_ij = max(0, cos(v_i, v_j)), and the loss is SupCon
   with these soft positives. A sample always weights itself 1, so a zero label vector (straight
   flight) still has its own pair as the positive instead of dividing by zero.
-- DeepExplorer (He et al. 2023, steering-regression variant of the MulVPRL paper): MSE(steering)
-  + λ·MSE(predicted vs actual next-frame feature), both means over elements. The actual feature
-  is detached by default, so the encoder cannot lower the second term by collapsing its features
-  towards whatever the predictor outputs; `detach_target=False` lets gradient through both sides.
+- DeepExplorer (He et al. 2023, steering-regression variant of the MulVPRL paper): its source's
+  four terms (`deepexplorer_loss`), the action classification replaced by MSE on steering.
 """
 
 import torch
@@ -86,23 +84,45 @@ def positiveness_weighted_loss(
 def deepexplorer_loss(
     steer_pred: Tensor,
     steer_label: Tensor,
+    step_steer_pred: Tensor,
+    step_steer_label: Tensor,
+    step_predicted: Tensor,
+    step_observed: Tensor,
     predicted_feature: Tensor,
     actual_feature: Tensor,
-    feature_weight: float = 1.0,
-    detach_target: bool = True,
 ) -> dict[str, Tensor]:
-    """DeepExplorer's imitation loss: MSE(steering) + λ·MSE(z'_{t+1}, z_{t+1}).
+    """DeepExplorer's loss (its train/utils.py `gather_all_losses`), the action terms as MSE on
+    steering; the four terms are summed with weight 1 and no target is detached.
 
-    The steering pair holds the steering samples only (R of them, R may be 0); the features
-    (N, D) may cover every sequence that has a next frame. Returns {"loss", "mse", "feature"}.
+    - "step_mse": the head on every pair of consecutive observed frames (R, T−1) against the
+      steering of the pair's earlier frame (its `motionplanner` term over the whole sequence);
+    - "step_feature": each observed frame's embedding predicted from the state before it
+      (N, T−1, D) against the embedding itself (`current_feat_pred` vs `feat_embed_no_future`);
+    - "mse": the head on [z_t ⊕ z'_{t+n}] (R,) against the steering of frame t (`reinforced`);
+    - "feature": z'_{t+n} (N, D) against Enc(x_{t+n}) (`nextstep_feat_pred` vs
+      `nextstep_obs_embed`).
+
+    The steering terms hold the R steering sequences (R may be 0), the feature terms all N
+    sequences (predicting a frame needs no label). Means over elements, as the source's.
     """
+    mse = _steer_mse(steer_pred, steer_label)
+    step_mse = _steer_mse(step_steer_pred, step_steer_label)
+    step_feature = F.mse_loss(at_least_float32(step_predicted), at_least_float32(step_observed))
+    feature = F.mse_loss(at_least_float32(predicted_feature), at_least_float32(actual_feature))
+    return {
+        "loss": step_mse + step_feature + mse + feature,
+        "mse": mse,
+        "step_mse": step_mse,
+        "step_feature": step_feature,
+        "feature": feature,
+    }
+
+
+def _steer_mse(pred: Tensor, label: Tensor) -> Tensor:
     # float32 even under autocast, as in mulsl_loss.
-    pred = at_least_float32(steer_pred.reshape(steer_label.shape))
+    pred = at_least_float32(pred.reshape(label.shape))
     # A batch without steering samples still trains the predictor (zero term with a grad_fn).
-    mse = pred.sum() * 0 if pred.numel() == 0 else F.mse_loss(pred, steer_label.to(pred.dtype))
-    target = actual_feature.detach() if detach_target else actual_feature
-    feature = F.mse_loss(at_least_float32(predicted_feature), at_least_float32(target))
-    return {"loss": mse + feature_weight * feature, "mse": mse, "feature": feature}
+    return pred.sum() * 0 if pred.numel() == 0 else F.mse_loss(pred, label.to(pred.dtype))
 
 
 class ACOLoss(nn.Module):
@@ -157,26 +177,28 @@ class PositivenessLoss(nn.Module):
 
 
 class DeepExplorerLoss(nn.Module):
-    """`deepexplorer_loss` with its weight λ and target detaching fixed by the config."""
-
-    def __init__(self, feature_weight: float = 1.0, detach_target: bool = True) -> None:
-        super().__init__()
-        self.feature_weight = feature_weight
-        self.detach_target = detach_target
+    """`deepexplorer_loss`: DeepExplorer's four terms, weight 1 each (SPEC §3; no settings)."""
 
     def forward(
         self,
         steer_pred: Tensor,
         steer_label: Tensor,
+        step_steer_pred: Tensor,
+        step_steer_label: Tensor,
+        step_predicted: Tensor,
+        step_observed: Tensor,
         predicted_feature: Tensor,
         actual_feature: Tensor,
     ) -> dict[str, Tensor]:
-        """See `deepexplorer_loss` for the shapes; returns {"loss", "mse", "feature"}."""
+        """See `deepexplorer_loss` for the shapes; returns {"loss", "mse", "step_mse",
+        "step_feature", "feature"}."""
         return deepexplorer_loss(
             steer_pred,
             steer_label,
+            step_steer_pred,
+            step_steer_label,
+            step_predicted,
+            step_observed,
             predicted_feature,
             actual_feature,
-            self.feature_weight,
-            self.detach_target,
         )
