@@ -1,6 +1,7 @@
 # DroNet+SL, from DroNet's public code (Loquercio et al. 2018): Adam 1e-3 with Keras decay 1e-5,
 # 100 epochs, β decay 1/10 from epoch 10, L2 1e-4 on the residual blocks' 3×3 kernels, hard
-# mining (k floors 10 for MSE, 5 for BCE). The same on both datasets; `sim` is ours, sized for a
+# mining (k floors 10 for MSE, 5 for BCE; sum of the top min(k, n) over k, k of the previous
+# epoch), augmentation (experiment file). The same on both datasets; `sim` is ours, sized for a
 # 2-core CPU.
 hdin: &dronet
   beta: {_target_: mulvprl.losses.BetaSchedule, decay: 0.1, epoch0: 10}

@@ -34,8 +34,8 @@ def loop_terms(steer, coll, labels, task, k_steer=None, k_coll=None):
     def reduce(vals, k):
         if k is None:
             return sum(vals) / len(vals)
-        k = min(k, len(vals))
-        return sum(sorted(vals, key=lambda v: v.item(), reverse=True)[:k]) / k
+        # DroNet divides the sum of the top min(k, n) by k.
+        return sum(sorted(vals, key=lambda v: v.item(), reverse=True)[: min(k, len(vals))]) / k
 
     return reduce(mse, k_steer), reduce(bce, k_coll)
 
@@ -101,8 +101,9 @@ def test_module_applies_beta_schedule_and_hard_mining_by_epoch():
     loss = MulSLLoss(beta=BetaSchedule(decay=0.1, epoch0=10), hard_mining=HardMining())
     out = loss(steer, coll, labels, task, epoch=60)
     beta = 1 - math.exp(-5)
+    # Epoch 60 trains with the k DroNet set at the end of epoch 59.
     mse, bce = loop_terms(
-        steer, coll, labels, task, hard_mining_k(60, 40, 10), hard_mining_k(60, 40, 5)
+        steer, coll, labels, task, hard_mining_k(59, 40, 10), hard_mining_k(59, 40, 5)
     )
     torch.testing.assert_close(out["loss"], mse + beta * bce)
     assert loss.collision_weight(60, both_tasks=True) == pytest.approx(beta)

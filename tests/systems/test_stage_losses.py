@@ -90,8 +90,9 @@ def test_supervised_stage_trains_with_its_loss_module(
     expected = module.loss(outputs["steer"], outputs["coll"], label, task, EPOCH)
     torch.testing.assert_close(parts["loss"], expected["loss"], rtol=0, atol=0)
     b = len(task)
-    k = (hard_mining_k(EPOCH, b, 10), hard_mining_k(EPOCH, b, 5)) if hard else (None, None)
-    # The floors are reached at epoch 200; the BCE one is below the batch's collision samples, so
+    # Epoch E trains with the k DroNet set at the end of epoch E − 1.
+    k = (hard_mining_k(EPOCH - 1, b, 10), hard_mining_k(EPOCH - 1, b, 5)) if hard else (None, None)
+    # The floors are reached by epoch 199; the BCE one is below the batch's collision samples, so
     # hard mining changes the value.
     assert not hard or (k == (10, 5) and int((task == 1).sum()) > 5)
     formula = mulsl_loss(outputs["steer"], outputs["coll"], label, task, 1 - math.exp(-1), *k)

@@ -28,9 +28,9 @@ class BetaSchedule:
 
 
 def hard_mining_k(epoch: int | float, batch_size: int, floor: int) -> int:
-    """DroNet's k: the whole batch until epoch 30, then shrinking towards `floor` (10 MSE, 5 BCE).
-
-    Rounded half to even like DroNet's `np.round`; the loss clips k to the task's sample count.
+    """DroNet's k set at the end of `epoch`: the whole batch until epoch 30, then shrinking towards
+    `floor` (10 MSE, 5 BCE). Rounded half to even like DroNet's `np.round`. The loss sums the
+    min(k, n) largest of a task's n per-sample losses and divides by k.
     """
     shrink = max(0.0, 1.0 - math.exp(-(epoch - 30) / 30))
     return round(batch_size - (batch_size - floor) * shrink)
@@ -52,8 +52,11 @@ class HardMining:
                 raise MulvprlError(f"hard mining {name}: expected a positive integer, got {value}")
 
     def k(self, epoch: int | float, batch_size: int) -> tuple[int, int]:
-        """(k of the MSE term, k of the BCE term) at `epoch` (0-based) for a batch of this size."""
+        """(k of the MSE term, k of the BCE term) used in training epoch `epoch` (0-based) for a
+        batch of this size. DroNet starts at k = B and updates k at the end of each epoch
+        (`MyCallback.on_epoch_end`), so epoch E trains with the k of epoch E − 1."""
+        previous = epoch - 1  # epoch 0: -1, which gives k = B like DroNet's initial value
         return (
-            hard_mining_k(epoch, batch_size, self.mse_floor),
-            hard_mining_k(epoch, batch_size, self.bce_floor),
+            hard_mining_k(previous, batch_size, self.mse_floor),
+            hard_mining_k(previous, batch_size, self.bce_floor),
         )

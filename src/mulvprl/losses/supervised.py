@@ -12,7 +12,9 @@ from mulvprl.tasks import COLL, STEER
 
 
 def _reduce(per_sample: Tensor, k: int | None) -> Tensor:
-    """Mean over the samples, or DroNet's hard mining: sum of the k largest divided by k."""
+    """Mean over the samples, or DroNet's hard mining (its utils.py): the sum of the min(k, n)
+    largest divided by k, not by min(k, n), so a task with fewer than k samples in the batch
+    weighs n/k of its mean."""
     n = per_sample.shape[0]
     if n == 0:
         return per_sample.sum() * 0
@@ -20,8 +22,7 @@ def _reduce(per_sample: Tensor, k: int | None) -> Tensor:
         return per_sample.mean()
     if k <= 0:
         raise ValueError(f"hard-mining k must be a positive integer, got {k}")
-    k = min(k, n)
-    return per_sample.topk(k).values.sum() / k
+    return per_sample.topk(min(k, n)).values.sum() / k
 
 
 def _flat(pred: Tensor, labels: Tensor, name: str) -> Tensor:
