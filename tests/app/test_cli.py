@@ -37,7 +37,9 @@ def test_user_experiment_on_the_search_path_gets_its_own_run(
         "# @package _global_\ndefaults:\n  - mulvprl_no_cls_mlp\n"
     )
     search = f"hydra.searchpath=[file://{user}]"
-    result = run_cli(tmp_path, tiny_sim_root, "debug=smoke", search, "experiment=mine")
+    # Every test batch: the first two hold collision frames only.
+    every_batch = "trainer.limit_test_batches=null"
+    result = run_cli(tmp_path, tiny_sim_root, "debug=smoke", every_batch, search, "experiment=mine")
     assert result.returncode == 0, result.stderr[-2000:]
     runs = tmp_path / "outputs" / "runs"
     assert [p.name for p in runs.iterdir()] == ["mine"]
