@@ -25,6 +25,10 @@ limits:
   max_time_s: 600.0
   trap_time_s: 20.0     # trapped: less than trap_progress_m along the free space in this time
   trap_progress_m: 0.5
+  goal_zone_m: 2.0      # reached_end: progress along the centreline >= its length - this
+  exploration_time_s: 120.0   # exploration worlds of a suite: flown this long
+  trap_window_s: 5.0    # exploration: a step moved < trap_progress_m over this window is trapped
+  max_trapped_share: 0.25     # explored: no collision and trapped at most this share of the time
 camera:             # null size: the policy's training frame size (references: reference_data's)
   width: null
   height: null

@@ -39,7 +39,7 @@ def test_expert_reaches_the_end_of_corridor2() -> None:
     world = named_world("corridor2")
     record = fly(world, ExpertReference(world), Controller(FAST), CAMERA, seed=0)
     assert record.outcome == "reached_end"
-    assert record.progress_m > world.length - 1.0
+    assert record.progress_m >= world.length - FlightLimits().goal_zone_m
     assert record.path_length_m > 0.9 * world.length
     assert record.min_clearance_m > 0.3
     assert record.mean_speed == pytest.approx(0.5, rel=0.05)

@@ -3,14 +3,21 @@
 from mulvprl.control.controller import Command, Controller, ControllerParams
 from mulvprl.control.drone import STOP, DroneDriver, run_drone
 from mulvprl.control.flight import (
+    ARRIVAL,
+    EXPLORATION,
     OUTCOMES,
+    SCORINGS,
+    SUCCESSES,
     ExpertReference,
     FlightLimits,
     FlightRecord,
+    FlightRun,
     Pilot,
     PolicyPilot,
     StraightReference,
+    coverage_m2,
     fly,
+    trapped_steps,
 )
 from mulvprl.control.policies import LoadedPolicy, TrainedModel, flying_policy, policy_from_trained
 from mulvprl.control.recording import VideoWriter, annotate_frame, draw_flight
@@ -26,8 +33,12 @@ from mulvprl.control.streaming import (
 from mulvprl.control.video import VideoStep, read_frames, run_on_frames, write_predictions_csv
 
 __all__ = [
+    "ARRIVAL",
+    "EXPLORATION",
     "OUTCOMES",
+    "SCORINGS",
     "STOP",
+    "SUCCESSES",
     "WARMUPS",
     "BatchPolicy",
     "CombinedPolicy",
@@ -38,6 +49,7 @@ __all__ = [
     "ExpertReference",
     "FlightLimits",
     "FlightRecord",
+    "FlightRun",
     "LoadedPolicy",
     "Pilot",
     "Policy",
@@ -49,6 +61,7 @@ __all__ = [
     "VideoStep",
     "VideoWriter",
     "annotate_frame",
+    "coverage_m2",
     "draw_flight",
     "fly",
     "flying_policy",
@@ -56,6 +69,7 @@ __all__ = [
     "read_frames",
     "run_drone",
     "run_on_frames",
+    "trapped_steps",
     "verified_stream_parts",
     "write_predictions_csv",
 ]
