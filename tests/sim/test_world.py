@@ -7,6 +7,7 @@ from mulvprl.errors import MulvprlError
 from mulvprl.sim import (
     BODY_RADIUS,
     NAMED_WORLDS,
+    ROUTE,
     WORLD_KINDS,
     Layout,
     Pose,
@@ -99,7 +100,7 @@ def test_unknown_names_are_user_errors():
         generate_world(np.random.default_rng(0), kind="maze")
 
 
-@pytest.mark.parametrize("kind", WORLD_KINDS)
+@pytest.mark.parametrize("kind", (*WORLD_KINDS, ROUTE))
 def test_generated_worlds_vary_with_the_seed_and_keep_the_path_clear(kind):
     a = generate_world(np.random.default_rng(1), kind)
     b = generate_world(np.random.default_rng(1), kind)

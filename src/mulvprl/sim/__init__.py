@@ -1,4 +1,5 @@
-"""The built-in indoor flight simulator (numpy + OpenCV): worlds, camera, expert, recorder."""
+"""The built-in indoor flight simulator (numpy + OpenCV): worlds, camera, expert, recorder, and
+the held-out flight suite."""
 
 from mulvprl.sim.camera import Camera
 from mulvprl.sim.dynamics import (
@@ -20,18 +21,38 @@ from mulvprl.sim.flights import (
     fly_steering,
 )
 from mulvprl.sim.layout import Layout
-from mulvprl.sim.recorder import SCALES, DatasetSummary, SplitSummary, record_dataset
+from mulvprl.sim.recorder import (
+    SCALES,
+    DatasetSummary,
+    SplitSummary,
+    dataset_worlds,
+    record_dataset,
+)
+from mulvprl.sim.suite import (
+    ARRIVAL,
+    EXPLORATION,
+    SUITES,
+    SuiteWorld,
+    dataset_fingerprints,
+    flight_suite,
+    geometry_fingerprint,
+    suite_manifest,
+)
 from mulvprl.sim.textures import Lighting
 from mulvprl.sim.world import World
-from mulvprl.sim.worlds import NAMED_WORLDS, WORLD_KINDS, generate_world, named_world
+from mulvprl.sim.worlds import NAMED_WORLDS, ROUTE, WORLD_KINDS, generate_world, named_world
 
 __all__ = [
+    "ARRIVAL",
     "BODY_RADIUS",
     "CAMERA_RATE_HZ",
     "COLLISION_THRESHOLD",
+    "EXPLORATION",
     "MAX_YAW_RATE",
     "NAMED_WORLDS",
+    "ROUTE",
     "SCALES",
+    "SUITES",
     "WORLD_KINDS",
     "Camera",
     "DatasetSummary",
@@ -43,13 +64,19 @@ __all__ = [
     "Lighting",
     "Pose",
     "SplitSummary",
+    "SuiteWorld",
     "World",
     "collision_label",
+    "dataset_fingerprints",
+    "dataset_worlds",
     "distance_ahead",
+    "flight_suite",
     "fly_collision",
     "fly_steering",
     "generate_world",
+    "geometry_fingerprint",
     "named_world",
     "record_dataset",
     "step_dynamics",
+    "suite_manifest",
 ]

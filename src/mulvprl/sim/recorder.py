@@ -109,6 +109,14 @@ class DatasetSummary:
         return "\n".join(lines)
 
 
+def _split_streams(seed: int) -> dict[str, list[np.random.SeedSequence]]:
+    """Per split the random streams (worlds, steering, collision, clock) of a dataset's seed."""
+    return {
+        split: split_seq.spawn(4)
+        for split, split_seq in zip(SPLITS, np.random.SeedSequence(seed).spawn(3), strict=True)
+    }
+
+
 def _split_worlds(split: str, plan: SplitPlan, seq: np.random.SeedSequence) -> tuple[list, list]:
     """(steering worlds, collision worlds): named ones for testing, fresh ones otherwise."""
     if split == TESTING:
@@ -121,6 +129,25 @@ def _split_worlds(split: str, plan: SplitPlan, seq: np.random.SeedSequence) -> t
         kind = str(rng.choice(WORLD_KINDS, p=[0.5, 0.35, 0.15]))
         worlds.append(generate_world(rng, kind, name=f"{split}{i:02d}-{kind}"))
     return worlds, worlds
+
+
+def _check_scale(scale: str) -> None:
+    if scale not in SCALES:
+        raise MulvprlError(f"scale={scale!r}: expected one of {', '.join(SCALES)}")
+
+
+def dataset_worlds(scale: str, seed: int) -> dict[str, tuple[World, ...]]:
+    """Per split the worlds `record_dataset(scale=scale, seed=seed)` flies, without recording.
+
+    The same streams as the recording draw them, so held-out worlds can be checked against
+    every dataset a seed can produce (`mulvprl.sim.suite.dataset_fingerprints`).
+    """
+    _check_scale(scale)
+    worlds = {}
+    for split, streams in _split_streams(seed).items():
+        steer, coll = _split_worlds(split, SCALES[scale][split], streams[0])
+        worlds[split] = tuple({id(w): w for w in steer + coll}.values())
+    return worlds
 
 
 def _encode(image: np.ndarray, image_format: str) -> bytes:
@@ -228,7 +255,7 @@ def _record_split(
     root: Path,
     split: str,
     plan: SplitPlan,
-    seq: np.random.SeedSequence,
+    streams: list[np.random.SeedSequence],
     camera: Camera,
     image_format: str,
     seed: int,
@@ -236,7 +263,7 @@ def _record_split(
     gallery: list,
     paths: dict,
 ) -> SplitSummary:
-    world_seq, steer_seq, coll_seq, time_seq = seq.spawn(4)
+    world_seq, steer_seq, coll_seq, time_seq = streams
     steer_worlds, coll_worlds = _split_worlds(split, plan, world_seq)
     clock = np.random.default_rng(time_seq)
     t0 = FIRST_TIMESTAMP_NS + int(clock.integers(0, 10**16))
@@ -322,8 +349,7 @@ def record_dataset(
     temporary sibling folder, then renamed); a non-empty OUT is refused unless `overwrite`.
     `pictures` adds OUT/pictures/ (a map per world with the flown paths, a contact sheet).
     """
-    if scale not in SCALES:
-        raise MulvprlError(f"scale={scale!r}: expected one of {', '.join(SCALES)}")
+    _check_scale(scale)
     if image_format not in ("jpg", "png"):
         raise MulvprlError(f"image_format={image_format!r}: expected 'jpg' or 'png'")
     camera = Camera(width=width, height=height, noise_std=2.0)
@@ -336,12 +362,12 @@ def record_dataset(
     with _atomic_folder(out, overwrite) as tmp:
         bar = _Progress(progress, total)
         try:
-            for split, split_seq in zip(SPLITS, np.random.SeedSequence(seed).spawn(3), strict=True):
+            for split, streams in _split_streams(seed).items():
                 summaries[split] = _record_split(
                     tmp,
                     split,
                     plans[split],
-                    split_seq,
+                    streams,
                     camera,
                     image_format,
                     seed,

@@ -13,7 +13,8 @@ from mulvprl.sim.layout import Layout, turtle
 from mulvprl.sim.world import World
 
 NAMED_WORLDS: tuple[str, ...] = ("corridor1", "corridor2", "deadend", "office")
-WORLD_KINDS: tuple[str, ...] = ("corridor", "rooms", "office")
+WORLD_KINDS: tuple[str, ...] = ("corridor", "rooms", "office")  # what the recorder draws from
+ROUTE = "route"  # a corridor with turns and S-bends only: the held-out suite's arrival worlds
 _D = math.radians
 _END_ROOM = 1.0  # metres of corridor beyond the end of the centreline, closed by a wall
 
@@ -131,8 +132,14 @@ def named_world(name: str) -> World:
 
 
 # -- procedural worlds --------------------------------------------------------------------------
-def _random_pieces(rng: np.random.Generator, rooms: bool) -> tuple[list, list, list]:
-    """Pieces (length, turn, width) plus side stubs and rooms keyed by piece index."""
+def _random_pieces(
+    rng: np.random.Generator, rooms: bool, branches: bool = True
+) -> tuple[list, list, list]:
+    """Pieces (length, turn, width) plus side stubs and rooms keyed by piece index.
+
+    Without `branches` the straight pieces that would carry a stub or a room stay plain (and
+    draw nothing more), so a route has no junction; with it the draws are the recorder's.
+    """
     w = float(rng.uniform(1.4, 3.0))
     target = rng.uniform(30.0, 55.0)
     pieces: list[tuple[float, float, float]] = []
@@ -159,9 +166,9 @@ def _random_pieces(rng: np.random.Generator, rooms: bool) -> tuple[list, list, l
             pieces.append((radius * angle, sign * angle, width))
         else:
             pieces.append((float(rng.uniform(4.0, 8.0)), 0.0, width))
-            if rooms and rng.random() < 0.6:
+            if branches and rooms and rng.random() < 0.6:
                 room_at.append((len(pieces) - 1, float(rng.uniform(width + 1.5, 6.5))))
-            else:
+            elif branches:
                 sides = [-1.0, 1.0] if rng.random() < 0.3 else [float(rng.choice([-1.0, 1.0]))]
                 for side in sides:
                     stubs.append(
@@ -212,10 +219,12 @@ def _direction(part: np.ndarray) -> float:
     return math.atan2(v[1], v[0])
 
 
-def _procedural_corridor(rng: np.random.Generator, name: str, rooms: bool) -> World:
+def _procedural_corridor(
+    rng: np.random.Generator, name: str, rooms: bool, branches: bool = True
+) -> World:
     """Random pieces, side stubs and rooms, re-drawn until no two distant parts touch."""
     for _ in range(200):
-        pieces, stubs, room_at = _random_pieces(rng, rooms)
+        pieces, stubs, room_at = _random_pieces(rng, rooms, branches)
         path, parts = _pieces_path(pieces)
         starts = np.cumsum([0.0] + [p[0] for p in pieces])
         # footprint samples: (point, arc length of the path they belong to, half-extent)
@@ -288,13 +297,14 @@ def _procedural_office(rng: np.random.Generator, name: str) -> World:
 def generate_world(
     rng: np.random.Generator, kind: str | None = None, name: str | None = None
 ) -> World:
-    """A fresh training world: 'corridor' (bends, L-turns, junctions, dead ends), 'rooms'
-    (corridors through cluttered rooms) or 'office' (one cluttered room); random when None."""
+    """A fresh world: 'corridor' (bends, L-turns, junctions, dead ends), 'rooms' (corridors
+    through cluttered rooms), 'office' (one cluttered room), random among these when None, or
+    'route' (the corridor's bends and L-turns without junctions, stubs or rooms: one way on)."""
     if kind is None:
         kind = str(rng.choice(WORLD_KINDS, p=[0.5, 0.35, 0.15]))
-    if kind not in WORLD_KINDS:
-        raise MulvprlError(f"kind={kind!r}: expected one of {', '.join(WORLD_KINDS)}")
+    if kind not in (*WORLD_KINDS, ROUTE):
+        raise MulvprlError(f"kind={kind!r}: expected one of {', '.join((*WORLD_KINDS, ROUTE))}")
     name = name or f"{kind}-{int(rng.integers(1 << 32)):08x}"
     if kind == "office":
         return _procedural_office(rng, name)
-    return _procedural_corridor(rng, name, rooms=kind == "rooms")
+    return _procedural_corridor(rng, name, rooms=kind == "rooms", branches=kind != ROUTE)
