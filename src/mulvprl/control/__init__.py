@@ -1,4 +1,5 @@
-"""Flying a trained policy: Algorithm 2, streaming inference, simulator flights, video, drones."""
+"""Flying a trained policy: Algorithm 2, streaming inference, simulator flights (one, or a suite in
+lockstep, and their scores), video, drones."""
 
 from mulvprl.control.controller import Command, Controller, ControllerParams
 from mulvprl.control.drone import STOP, DroneDriver, run_drone
@@ -19,8 +20,25 @@ from mulvprl.control.flight import (
     fly,
     trapped_steps,
 )
+from mulvprl.control.lockstep import (
+    BatchPilot,
+    CameraPilots,
+    FlightSpec,
+    PilotPerFlight,
+    fly_suite,
+    reference_pilots,
+    suite_flights,
+)
 from mulvprl.control.policies import LoadedPolicy, TrainedModel, flying_policy, policy_from_trained
 from mulvprl.control.recording import VideoWriter, annotate_frame, draw_flight
+from mulvprl.control.scores import (
+    McNemar,
+    group_scores,
+    mcnemar_exact,
+    suite_metrics,
+    suite_scores,
+    wilson_interval,
+)
 from mulvprl.control.streaming import (
     WARMUPS,
     BatchPolicy,
@@ -40,7 +58,9 @@ __all__ = [
     "STOP",
     "SUCCESSES",
     "WARMUPS",
+    "BatchPilot",
     "BatchPolicy",
+    "CameraPilots",
     "CombinedPolicy",
     "Command",
     "Controller",
@@ -50,8 +70,11 @@ __all__ = [
     "FlightLimits",
     "FlightRecord",
     "FlightRun",
+    "FlightSpec",
     "LoadedPolicy",
+    "McNemar",
     "Pilot",
+    "PilotPerFlight",
     "Policy",
     "PolicyPilot",
     "Prediction",
@@ -64,12 +87,20 @@ __all__ = [
     "coverage_m2",
     "draw_flight",
     "fly",
+    "fly_suite",
     "flying_policy",
+    "group_scores",
+    "mcnemar_exact",
     "policy_from_trained",
     "read_frames",
+    "reference_pilots",
     "run_drone",
     "run_on_frames",
+    "suite_flights",
+    "suite_metrics",
+    "suite_scores",
     "trapped_steps",
     "verified_stream_parts",
+    "wilson_interval",
     "write_predictions_csv",
 ]

@@ -1,0 +1,151 @@
+"""Scores of a flight suite from its flights' summaries: success with a Wilson interval, progress,
+collisions per km, trapped rate, speed (per world, per kind, overall), and McNemar's exact test
+of two policies flown on the same flights.
+
+Pure functions of `FlightRecord.summary()` rows with the flight's `kind` added, so that a run's
+flights.jsonl can be rescored without flying again.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from mulvprl.control.flight import SUCCESSES
+from mulvprl.errors import MulvprlError
+
+Z95 = 1.959963984540054  # the standard normal's 97.5 % quantile
+Row = Mapping[str, Any]
+# What every group of flights reports; `success_lo`/`success_hi` bound `success` at 95 %.
+SCORE_KEYS = (
+    "flights",
+    "success",
+    "success_lo",
+    "success_hi",
+    "progress",
+    "collisions_per_km",
+    "trapped_rate",
+    "mean_speed",
+    "collision_free_time_s",
+    "coverage_m2",
+)
+
+
+def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
+    """Wilson's score interval of a binomial proportion (no continuity correction): it stays in
+    [0, 1] and keeps its coverage at 0 or n successes, where the normal interval collapses."""
+    if n < 0 or not 0 <= successes <= n:
+        raise MulvprlError(f"successes={successes}, n={n}: expected 0 <= successes <= n")
+    if n == 0:
+        return 0.0, 1.0
+    p = successes / n
+    z2 = z * z
+    centre = (p + z2 / (2 * n)) / (1 + z2 / n)
+    half = z / (1 + z2 / n) * math.sqrt(p * (1 - p) / n + z2 / (4 * n * n))
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+@dataclass(frozen=True)
+class McNemar:
+    """Paired outcomes of policies A and B: flights only A succeeded on (`a_only`), only B
+    (`b_only`), and the exact two-sided p-value of "A and B succeed equally often"."""
+
+    n: int
+    a_only: int
+    b_only: int
+    p_value: float
+
+
+def mcnemar_exact(a: Sequence[bool], b: Sequence[bool]) -> McNemar:
+    """McNemar's exact test: under the null the discordant flights split Binomial(m, 1/2);
+    p = min(1, 2 · P(X ≤ min(a_only, b_only))). Flights both passed or both failed carry no
+    information on the difference."""
+    x, y = np.asarray(a, dtype=bool), np.asarray(b, dtype=bool)
+    if x.shape != y.shape or x.ndim != 1:
+        raise MulvprlError(f"paired outcomes of shapes {x.shape}, {y.shape}: expected one each")
+    a_only, b_only = int(np.sum(x & ~y)), int(np.sum(~x & y))
+    m = a_only + b_only
+    tail = sum(math.comb(m, i) for i in range(min(a_only, b_only) + 1))
+    p = 1.0 if m == 0 else min(1.0, 2.0 * tail / 2.0**m)
+    return McNemar(len(x), a_only, b_only, p)
+
+
+def success(row: Row) -> bool:
+    return row["outcome"] in SUCCESSES
+
+
+def group_scores(rows: Sequence[Row]) -> dict[str, float | int | None]:
+    """SCORE_KEYS of a group of flights. Rates and progress are means over flights; collisions
+    per km and the mean speed pool the group's distance and time (None where it flew none)."""
+    n = len(rows)
+    if n == 0:
+        raise MulvprlError("scores of no flights")
+    wins = sum(success(r) for r in rows)
+    low, high = wilson_interval(wins, n)
+    metres = float(sum(r["path_length_m"] for r in rows))
+    seconds = float(sum(r["time_s"] for r in rows))
+    collisions = sum(r["outcome"] == "collision" for r in rows)
+    return {
+        "flights": n,
+        "success": wins / n,
+        "success_lo": low,
+        "success_hi": high,
+        "progress": float(np.mean([r["progress_fraction"] for r in rows])),
+        "collisions_per_km": collisions / (metres / 1000.0) if metres > 0 else None,
+        "trapped_rate": sum(r["outcome"] == "trapped" for r in rows) / n,
+        "mean_speed": metres / seconds if seconds > 0 else None,
+        "collision_free_time_s": float(np.mean([r["time_s"] for r in rows])),
+        "coverage_m2": float(np.mean([r["coverage_m2"] for r in rows])),
+    }
+
+
+def _by(rows: Iterable[Row], key: str) -> dict[str, list[Row]]:
+    groups: dict[str, list[Row]] = {}
+    for row in rows:
+        groups.setdefault(str(row[key]), []).append(row)
+    return groups
+
+
+def suite_scores(rows: Sequence[Row]) -> dict[str, Any]:
+    """{"overall": scores, "scoring": {arrival|exploration: scores}, "kind": {kind: scores},
+    "world": {world: scores}} of a suite's flights (every seed of a world pooled)."""
+    return {
+        "overall": group_scores(rows),
+        "scoring": {k: group_scores(v) for k, v in sorted(_by(rows, "scoring").items())},
+        "kind": {k: group_scores(v) for k, v in sorted(_by(rows, "kind").items())},
+        "world": {k: group_scores(v) for k, v in _by(rows, "world").items()},
+    }
+
+
+def suite_metrics(scores: Mapping[str, Any], prefix: str = "suite") -> dict[str, Any]:
+    """Flat metrics.json keys: `suite/<key>` overall, `suite/<scoring or kind>/<key>` per group
+    (a kind named like a scoring would collide: none is)."""
+    flat = {f"{prefix}/{k}": _rounded(v) for k, v in scores["overall"].items()}
+    for level in ("scoring", "kind"):
+        for group, values in scores[level].items():
+            flat |= {f"{prefix}/{group}/{k}": _rounded(v) for k, v in values.items()}
+    return flat
+
+
+def _rounded(value: Any) -> Any:
+    return round(value, 6) if isinstance(value, float) else value
+
+
+def paired_outcomes(
+    a: Sequence[Row], b: Sequence[Row]
+) -> tuple[list[bool], list[bool], list[tuple[str, int]]]:
+    """The successes of A and B on the flights (world, seed) both flew, in one order; the flights
+    only one of them flew are named in the error."""
+    key = lambda row: (str(row["world"]), int(row["seed"]))  # noqa: E731
+    first, second = {key(r): success(r) for r in a}, {key(r): success(r) for r in b}
+    if first.keys() != second.keys():
+        only = sorted(first.keys() ^ second.keys())[:5]
+        raise MulvprlError(
+            f"the two runs flew different flights (e.g. {only}): expected the same suite and seeds"
+        )
+    flights = sorted(first)
+    return [first[f] for f in flights], [second[f] for f in flights], flights
