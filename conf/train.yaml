@@ -34,6 +34,20 @@ mixed_precision: false
 # Reuse freed CPU memory instead of handing it back to the OS every step (glibc only;
 # mulvprl.allocator): ~1.8x faster CPU training steps, the process keeps its peak memory.
 keep_freed_memory: true
+# Closed-loop validation (docs/flight.md): after every validation epoch of the final stage, fly the
+# model through `worlds` (an integer: the first N worlds of the validation split that data.simulate's
+# scale and seed record; or a list of named worlds, e.g. [corridor1, deadend]) for at most
+# time_limit_s simulated seconds each, with mulvprl-fly's default controller, and log
+# val/flight_success (share within 2 m of the centreline's end) and val/flight_progress (mean share
+# of the centreline flown). monitor: true keeps the final stage's checkpoint that flew furthest
+# (val/flight_progress, mode max) instead of stage's own monitor.
+flight_validation:
+  enabled: false
+  worlds: 3
+  scale: ${oc.select:data.simulate.scale,null}
+  seed: ${oc.select:data.simulate.seed,null}
+  time_limit_s: 300.0
+  monitor: true
 # Host memory on CPU (mulvprl.memory): before each stage the peak of a training step is estimated;
 # above budget_gb (or the memory available) the encoders recompute their activations in the
 # backward pass instead of keeping them (checkpointing: auto | always | never), and a step that

@@ -13,6 +13,7 @@ import logging
 import math
 import shutil
 import warnings
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -54,8 +55,12 @@ from mulvprl.lightning_modules import (
     RunConfig,
     ValidationRecord,
 )
+from mulvprl.lightning_modules.flight_validation import PROGRESS, FlightValidation
 from mulvprl.memory import GIB, estimate, plan_checkpointing
 from mulvprl.models import count_parameters, trainable_parameters
+from mulvprl.sim import World, named_world
+from mulvprl.sim.recorder import dataset_worlds
+from mulvprl.tasks import VALIDATION
 
 log = logging.getLogger(__name__)
 register_resolvers()
@@ -84,8 +89,10 @@ def build_callbacks(
     config: dict[str, Any],
     record: ValidationRecord,
     summary: bool = False,
+    extra: Sequence[pl.Callback] = (),
 ) -> list[pl.Callback]:
     callbacks: list[pl.Callback] = [StageSummary(stage)] if summary else []
+    callbacks += extra
     for name, callback_cfg in (cfg.callbacks or {}).items():
         callback = instantiate(callback_cfg)
         if name == "best_checkpoint":
@@ -100,6 +107,31 @@ def build_callbacks(
         key=lambda c: not isinstance(c, pl.callbacks.ModelCheckpoint) or c.monitor is None
     )
     return [*callbacks, ResumeState(), RunConfig(config, stage), record]
+
+
+def sim_worlds(key: str, spec: Any, split: str, scale: str | None, seed: int | None) -> list[World]:
+    """`<key>.worlds` as worlds: an integer N is the first N worlds of `split` that the simulator
+    records for `<key>.scale` and `<key>.seed` (null: all of them), a list names worlds."""
+    if isinstance(spec, str) or not (spec is None or isinstance(spec, int)):
+        return [named_world(str(name)) for name in spec]
+    if spec is not None and spec < 1:
+        raise MulvprlError(f"{key}.worlds={spec}: expected a positive count or a list of names")
+    if scale is None or seed is None:
+        raise MulvprlError(
+            f"{key}.scale/seed: null (the data config simulates nothing); set them to the scale "
+            f"and seed the dataset was recorded with, or {key}.worlds to a list of named worlds"
+        )
+    return list(dataset_worlds(str(scale), int(seed))[split][:spec])
+
+
+def flight_validation(cfg: DictConfig) -> FlightValidation | None:
+    """The closed-loop validation of `cfg.flight_validation` (None when disabled)."""
+    node = cfg.get("flight_validation")
+    if not node or not node.enabled:
+        return None
+    worlds = sim_worlds("flight_validation", node.worlds, VALIDATION, node.scale, node.seed)
+    data = OmegaConf.to_container(cfg.data, resolve=True)
+    return FlightValidation(worlds, data, float(node.time_limit_s), seed=int(cfg.seed))
 
 
 def fit_in_memory(
@@ -189,6 +221,10 @@ def train(cfg: DictConfig, run_dir: Path, timer: PhaseTimer | None = None) -> di
             logger.log_hyperparams(config)
         trainer_cfg = stage_trainer_config(cfg, stage_cfg)
         record = ValidationRecord()
+        monitor, mode = stage_cfg.monitor, stage_cfg.get("mode", "min")
+        flights = flight_validation(cfg) if name == final else None
+        if flights is not None and cfg.flight_validation.monitor:
+            monitor, mode = PROGRESS, "max"
         trainer = instantiate(
             trainer_cfg,
             default_root_dir=str(stage_dir),
@@ -196,11 +232,12 @@ def train(cfg: DictConfig, run_dir: Path, timer: PhaseTimer | None = None) -> di
                 cfg,
                 name,
                 stage_dir,
-                stage_cfg.monitor,
-                stage_cfg.get("mode", "min"),
+                monitor,
+                mode,
                 config,
                 record,
                 summary=bool(trainer_cfg.get("enable_model_summary", True)),
+                extra=[flights] if flights is not None else [],
             ),
             logger=loggers or False,
             plugins=[AtomicCheckpointIO()],
