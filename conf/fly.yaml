@@ -16,11 +16,12 @@ seed: 0             # sensor and process noise; same seed -> same flight
 noise: true         # the recorder's camera noise and the dynamics' process noise
 warmup: zeros       # window before k*n+1 frames: zeros (authors' script) | repeat (first frame)
 streaming: true     # false: re-encode the whole window every frame (same outputs, slower)
-controller:         # Algorithm 2 (SPEC §5); the paper used v_max 0.3 in Corridor 2
-  alpha: 0.2
+controller:         # Algorithm 2 as the authors' script flies it (SPEC §5); v_max 0.3 in Corridor 2
+  alpha: 0.2            # low-pass gain per alpha_period_s, applied per camera frame (10 Hz) as
+  alpha_period_s: 0.2   #   1-(1-alpha)^(dt/period): the script's 0.2 per 0.2 s (its 5 Hz step)
   v_max: 0.2
   s_max_deg: 40.0
-  stop_threshold: 0.5   # p_coll >= this: speed target 0 (null: the plain law)
+  stop_threshold: null  # null: the script's plain law; 0.5: speed target 0 at p_coll >= 0.5
 limits:
   max_time_s: 600.0
   trap_time_s: 20.0     # trapped: less than trap_progress_m along the free space in this time

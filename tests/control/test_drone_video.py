@@ -68,7 +68,8 @@ def test_drone_loop_sends_algorithm_2_commands_and_stops() -> None:
     assert [c.yaw_rate for c in flown] == pytest.approx(
         [math.radians(40.0) * min(i / 4.0, 1.0) for i in range(5)]
     )
-    assert flown[0].forward_speed == pytest.approx(0.2 * 0.2)
+    # the script's α = 0.2 per 0.2 s, applied per 0.1 s frame: 1 − √0.8 of V_max = 0.2
+    assert flown[0].forward_speed == pytest.approx((1 - math.sqrt(0.8)) * 0.2)
     assert all(b.forward_speed > a.forward_speed for a, b in itertools.pairwise(flown))
 
 

@@ -14,6 +14,7 @@ from trained import train_tiny
 from mulvprl.apps.checkpoints import load_policy
 from mulvprl.apps.fly import TABLE_METRICS, fly_label, run_flight
 from mulvprl.compare import build_comparison, find_runs
+from mulvprl.control import Window
 from mulvprl.errors import MulvprlError
 
 
@@ -33,6 +34,19 @@ def test_trained_policy_flies_and_writes_its_files(tiny_ckpt: Path, tmp_path: Pa
     flight = json.loads((tmp_path / "flight.json").read_text())
     assert flight["system"] == metrics["system"] == "mulvprl"
     assert flight["camera"] == [64, 48] and flight["streaming"] is True
+    # trained at data.history=3, step=2 of the 10 Hz recording: frames 0.2 s apart, as the script
+    assert flight["window"] == {
+        "history": 3,
+        "step": 2,
+        "frames": 4,
+        "frame_period_s": 0.1,
+        "frames_apart_s": 0.2,
+        "span_s": 0.6,
+    }
+    assert flight["coll_window"] is None
+    controller = flight["controller"]
+    assert controller["stop_threshold"] is None and controller["dt_s"] == 0.1
+    assert controller["alpha"] == 0.2 and controller["alpha_step"] == pytest.approx(0.1055728)
     assert flight["outcome"] in ("timeout", "collision", "trapped")
     assert len(flight["per_step"]["coll_prob"]) == flight["steps"] <= 30
     assert all(0.0 <= p <= 1.0 for p in flight["per_step"]["coll_prob"])
@@ -49,7 +63,8 @@ def test_references_fly_at_the_simulator_data_configs_size(tmp_path: Path) -> No
     assert (cfg.reference_data.width, cfg.reference_data.height) == (128, 96)  # conf/data/sim
     small = fly_config("policy=straight", "limits.max_time_s=0.3", "reference_data.width=32")
     run_flight(small, tmp_path)
-    assert json.loads((tmp_path / "flight.json").read_text())["camera"] == [32, 96]
+    flight = json.loads((tmp_path / "flight.json").read_text())
+    assert flight["camera"] == [32, 96] and flight["window"] is None
 
 
 def test_reference_flights_are_read_by_compare(tmp_path: Path) -> None:
@@ -124,3 +139,4 @@ def test_a_collision_only_system_flies_only_as_the_collision_policy(
     prediction = loaded.policy(np.full((height, width), 128, dtype=np.uint8))
     assert 0.0 <= prediction.coll_prob <= 1.0
     assert loaded.system == "mulvprl+mulvprl_no_reg_mlp_coll"
+    assert loaded.window == loaded.coll_window == Window(history=3, step=2)

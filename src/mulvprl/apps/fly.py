@@ -10,6 +10,7 @@ from __future__ import annotations
 import hashlib
 import logging
 import re
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -31,12 +32,13 @@ from mulvprl.control import (
     PolicyPilot,
     StraightReference,
     VideoWriter,
+    Window,
     annotate_frame,
     draw_flight,
     fly,
 )
 from mulvprl.errors import MulvprlError, exit_on_user_error
-from mulvprl.sim import Camera, named_world
+from mulvprl.sim import CAMERA_RATE_HZ, Camera, named_world
 
 log = logging.getLogger(__name__)
 REFERENCES = ("expert", "straight")
@@ -72,19 +74,39 @@ def register_fly_resolvers() -> None:
 register_fly_resolvers()
 
 
-def build_pilot(cfg: DictConfig, world_name: str) -> tuple[Pilot, str, tuple[int, int], bool]:
-    """(pilot, system name, native camera size (W, H), streams?) for `policy` / `ckpt`."""
+@dataclass(frozen=True)
+class FlyingPilot:
+    """What flies and what the flight record says about it."""
+
+    pilot: Pilot
+    system: str
+    size: tuple[int, int]  # native camera size (W, H)
+    streaming: bool
+    window: Window | None = None  # the observed window of a trained policy (references: none)
+    coll_window: Window | None = None
+
+
+def build_pilot(cfg: DictConfig, world_name: str) -> FlyingPilot:
+    """The pilot for `policy` / `ckpt`, its system name, camera size and observed windows."""
     if cfg.policy not in POLICIES:
         raise MulvprlError(f"policy={cfg.policy}: expected one of {', '.join(POLICIES)}")
     reference_size = (int(cfg.reference_data.width), int(cfg.reference_data.height))
     if cfg.policy == "expert":
-        return ExpertReference(named_world(world_name)), "expert", reference_size, False
+        expert = ExpertReference(named_world(world_name))
+        return FlyingPilot(expert, "expert", reference_size, False)
     if cfg.policy == "straight":
-        return StraightReference(), "straight", reference_size, False
+        return FlyingPilot(StraightReference(), "straight", reference_size, False)
     if not cfg.ckpt:
         raise MulvprlError("ckpt: required with policy=model (or use policy=expert|straight)")
     loaded = load_policy(cfg.ckpt, cfg.coll_ckpt, cfg.warmup, cfg.streaming)
-    return PolicyPilot(loaded.policy), loaded.system, loaded.frame_size, loaded.streaming
+    return FlyingPilot(
+        PolicyPilot(loaded.policy),
+        loaded.system,
+        loaded.frame_size,
+        loaded.streaming,
+        loaded.window,
+        loaded.coll_window,
+    )
 
 
 def run_flight(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
@@ -92,11 +114,14 @@ def run_flight(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
     torch.set_num_threads(int(cfg.threads))
     cv2.setNumThreads(1)
     world = named_world(cfg.world)
-    pilot, system, size, streaming = build_pilot(cfg, cfg.world)
-    width = int(cfg.camera.width or size[0])
-    height = int(cfg.camera.height or size[1])
+    flying = build_pilot(cfg, cfg.world)
+    pilot, system = flying.pilot, flying.system
+    width = int(cfg.camera.width or flying.size[0])
+    height = int(cfg.camera.height or flying.size[1])
     camera = Camera(width=width, height=height, noise_std=float(cfg.camera.noise_std))
-    controller = Controller(ControllerParams(**cfg.controller))
+    # one frame, prediction and command per camera period: the controller's dt
+    frame_period = 1.0 / CAMERA_RATE_HZ
+    controller = Controller(ControllerParams(**cfg.controller), dt=frame_period)
     limits = FlightLimits(**cfg.limits)
     run_dir.mkdir(parents=True, exist_ok=True)
 
@@ -122,8 +147,17 @@ def run_flight(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
         "system": system,
         "seed": int(cfg.seed),
         "camera": [width, height],
-        "streaming": streaming,
-        "controller": OmegaConf.to_container(cfg.controller),
+        "streaming": flying.streaming,
+        "controller": {
+            **OmegaConf.to_container(cfg.controller),
+            "dt_s": controller.dt,
+            "alpha_step": round(controller.alpha, 9),
+        },
+        # the frames the policy saw, [t-kn, ..., t]: n frames = n/CAMERA_RATE_HZ s apart
+        "window": None if flying.window is None else flying.window.describe(frame_period),
+        "coll_window": (
+            None if flying.coll_window is None else flying.coll_window.describe(frame_period)
+        ),
         "ckpt": cfg.ckpt,
         "coll_ckpt": cfg.coll_ckpt,
     }

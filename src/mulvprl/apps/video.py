@@ -22,7 +22,7 @@ from mulvprl.apps.cli import check_writable
 from mulvprl.apps.fly import fly_label
 from mulvprl.control import Controller, VideoWriter, read_frames, run_on_frames
 from mulvprl.control.video import write_predictions_csv
-from mulvprl.errors import exit_on_user_error
+from mulvprl.errors import MulvprlError, exit_on_user_error
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -47,13 +47,17 @@ def default_out(ckpt: Path, coll_ckpt: str | None, source: Path) -> Path:
 
 def run(args: argparse.Namespace) -> Path:
     """Stream the footage through the policy; returns the output folder."""
+    if not args.fps > 0:
+        raise MulvprlError(f"--fps {args.fps}: expected the footage's frame rate, > 0")
     torch.set_num_threads(1)
     cv2.setNumThreads(1)
     out = args.out or default_out(args.ckpt, args.coll_ckpt, args.source)
     check_writable(out, "--out")
     loaded = load_policy(str(args.ckpt), args.coll_ckpt, args.warmup)
     with VideoWriter(out / "annotated.mp4", fps=args.fps) as annotated:
-        steps = run_on_frames(loaded.policy, read_frames(args.source), Controller(), annotated)
+        # the controller steps once per frame, so its low-pass is matched to the footage's rate
+        controller = Controller(dt=1.0 / args.fps)
+        steps = run_on_frames(loaded.policy, read_frames(args.source), controller, annotated)
     write_predictions_csv(steps, out / "predictions.csv", args.fps)
     print(f"{loaded.system}: {len(steps)} frames -> {out}")
     return out

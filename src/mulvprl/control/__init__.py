@@ -29,7 +29,13 @@ from mulvprl.control.lockstep import (
     reference_pilots,
     suite_flights,
 )
-from mulvprl.control.policies import LoadedPolicy, TrainedModel, flying_policy, policy_from_trained
+from mulvprl.control.policies import (
+    LoadedPolicy,
+    TrainedModel,
+    Window,
+    flying_policy,
+    policy_from_trained,
+)
 from mulvprl.control.recording import VideoWriter, annotate_frame, draw_flight
 from mulvprl.control.scores import (
     McNemar,
@@ -83,6 +89,7 @@ __all__ = [
     "TrainedModel",
     "VideoStep",
     "VideoWriter",
+    "Window",
     "annotate_frame",
     "coverage_m2",
     "draw_flight",

@@ -5,7 +5,7 @@ never sees it. Sign conventions (SPEC §5): forward speed in m/s along the camer
 rate in rad/s, positive = counter-clockwise seen from above = turn left. Frames are greyscale
 uint8 (H, W) (or BGR (H, W, 3)) at any size: the policy resizes and crops them as its training
 data were. `read()` should block until the next frame, so the camera paces the loop (the
-paper's 10 Hz).
+paper's 10 Hz); the controller's `dt` must be that period (`Controller(params, dt=1 / rate)`).
 """
 
 from __future__ import annotations

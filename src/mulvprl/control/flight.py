@@ -230,6 +230,13 @@ class FlightRun:
             raise MulvprlError(f"scoring={scoring!r}: expected one of {', '.join(SCORINGS)}")
         if scoring == ARRIVAL and not stop_at_end:
             raise MulvprlError("stop_at_end=False: an arrival flight ends at its goal zone")
+        dt = 1.0 / CAMERA_RATE_HZ
+        if not math.isclose(controller.dt, dt):
+            # its low-pass gain is matched to its dt: at another rate it is not the script's law
+            raise MulvprlError(
+                f"controller dt={controller.dt} s: the simulator steps every {dt} s "
+                f"(its camera rate, {CAMERA_RATE_HZ:g} Hz); build Controller(params, dt={dt})"
+            )
         self.world, self.controller, self.seed = world, controller, seed
         self.limits = limits or FlightLimits()
         self.scoring, self.stop_at_end = scoring, stop_at_end
@@ -340,7 +347,8 @@ def fly(
     scoring: str = ARRIVAL,
     stop_at_end: bool = True,
 ) -> FlightRecord:
-    """Fly `pilot` from `world.start` at the camera rate; deterministic for a given seed.
+    """Fly `pilot` from `world.start` at the camera rate (one frame, prediction and command per
+    1/CAMERA_RATE_HZ s, the controller's dt); deterministic for a given seed.
 
     `noise` adds the recorder's sensor noise to frames and process noise to the dynamics, both
     drawn from `seed`. `on_frame` sees every camera frame with what the policy made of it (for

@@ -25,6 +25,26 @@ class TrainedModel:
     source: str
 
 
+@dataclass(frozen=True)
+class Window:
+    """The frames a policy observes, [t−kn, …, t−n, t]: k = history, n = step (in frames)."""
+
+    history: int
+    step: int
+
+    def describe(self, frame_period_s: float) -> dict[str, float | int]:
+        """JSON-ready, in frames and in seconds at a camera that delivers a frame every
+        `frame_period_s` (the flight's dt): n·dt between observed frames, k·n·dt end to end."""
+        return {
+            "history": self.history,
+            "step": self.step,
+            "frames": self.history + 1,
+            "frame_period_s": frame_period_s,
+            "frames_apart_s": round(self.step * frame_period_s, 9),
+            "span_s": round(self.history * self.step * frame_period_s, 9),
+        }
+
+
 @dataclass
 class LoadedPolicy:
     """A trained policy ready to stream, with what the flight needs to know about it."""
@@ -33,6 +53,8 @@ class LoadedPolicy:
     system: str
     frame_size: tuple[int, int]  # width, height the training frames were rendered at
     streaming: bool
+    window: Window | None = None  # the steering policy's
+    coll_window: Window | None = None  # the collision policy's, with coll_ckpt
 
 
 def policy_from_trained(
@@ -90,4 +112,6 @@ def flying_policy(
             "of one that has (e.g. MulVPRL), as the paper flew its steering-only baselines"
         )
     size = (int(model.data["width"]), int(model.data["height"]))
-    return LoadedPolicy(combined, system, size, policy.streaming)
+    window = Window(policy.history, policy.step_size)
+    coll_window = None if coll is None else Window(coll_policy.history, coll_policy.step_size)
+    return LoadedPolicy(combined, system, size, policy.streaming, window, coll_window)
