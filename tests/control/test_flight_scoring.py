@@ -53,11 +53,13 @@ class Constant:
 
 def test_a_stop_in_front_of_the_end_wall_has_arrived() -> None:
     world = named_world("deadend")  # straight to its end wall, 1.0 m beyond the centreline
-    pilot = StopsBeforeWalls(world, stop_m=2.0)
+    # p_coll = 1 from 2.3 m before the wall; the script's low-pass (α 0.2 per 0.2 s) coasts
+    # about 0.4 m at 0.5 m/s, so it halts about 0.7 m short of the centreline's end
+    pilot = StopsBeforeWalls(world, stop_m=2.3)
     old_rule = FlightLimits(goal_zone_m=0.5, trap_time_s=3.0)  # the world's end_margin
     halted = fly(world, pilot, Controller(FAST), CAMERA, limits=old_rule)
     assert halted.outcome == "trapped"
-    assert world.length - 1.0 < halted.progress_m < world.length - 0.5  # halted ~1.8 m short
+    assert world.length - 1.0 < halted.progress_m < world.length - 0.5
     arrived = fly(world, pilot, Controller(FAST), CAMERA)
     assert arrived.outcome == "reached_end"
     assert arrived.progress_m >= world.length - FlightLimits().goal_zone_m
