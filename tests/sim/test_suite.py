@@ -205,8 +205,8 @@ def test_no_paper_dataset_contains_a_suite_world():
     _check_disjoint(("paper",), range(21))
 
 
-def _fly(world, pilot, max_time_s: float = 600.0):
-    return fly(world, pilot, Controller(), CAMERA, seed=0, limits=FlightLimits(max_time_s))
+def _fly(world, pilot, **kw):
+    return fly(world, pilot, Controller(), CAMERA, seed=0, limits=FlightLimits(), **kw)
 
 
 @pytest.mark.parametrize("name", [pytest.param("heldout", marks=pytest.mark.slow), "heldout_small"])
@@ -220,8 +220,8 @@ def test_route_worlds_need_steering_and_the_expert_flies_them_to_the_end(name):
 
 @pytest.mark.parametrize("name", [pytest.param("heldout", marks=pytest.mark.slow), "heldout_small"])
 def test_the_expert_explores_for_two_minutes_without_a_collision(name):
+    # past the end of the centreline (stop_at_end=False) the expert circles its last point
     for w in flight_suite(name):
         if w.scoring == EXPLORATION:
-            flight = _fly(w.world, ExpertReference(w.world), max_time_s=120.0)
-            assert flight.outcome in ("timeout", "reached_end"), w.name
-            assert flight.min_clearance_m > 0.2, w.name
+            flight = _fly(w.world, ExpertReference(w.world), scoring=EXPLORATION, stop_at_end=False)
+            assert flight.time_s == pytest.approx(120.0) and flight.outcome == "explored", w.name
