@@ -1,7 +1,9 @@
-# mulvprl-fly: fly a trained policy (or a reference) closed-loop through a named world (docs/flight.md).
+# mulvprl-fly: fly a trained policy (or a reference) closed-loop through a named world, or through
+# every world of a held-out suite in lockstep (docs/flight.md).
 #   mulvprl-fly ckpt=outputs/runs/mulvprl/sim/default/head/best.ckpt world=corridor1
 #   mulvprl-fly policy=expert world=corridor2 seed=1
 #   mulvprl-fly -m ckpt=A.ckpt,B.ckpt world=corridor1,corridor2 seed=0,1,2   # a Table-7 analogue
+#   mulvprl-fly ckpt=A.ckpt suite=heldout flight_seeds=[0,1]                 # the held-out suite
 defaults:
   - _self_
   - paths: default
@@ -13,6 +15,9 @@ ckpt: null          # a .ckpt written by mulvprl-train
 coll_ckpt: null     # collision policy for systems without a collision head (as the paper flew them)
 world: corridor1    # corridor1 | corridor2 | deadend | office
 seed: 0             # sensor and process noise; same seed -> same flight
+suite: null         # heldout | heldout_small: every world of the suite (world= and seed= unused)
+flight_seeds: [0]   # suite: each world flown once per seed (the noise, as seed= for one flight)
+streams: null       # suite: flights stepped together by the policy (null: all of them)
 noise: true         # the recorder's camera noise and the dynamics' process noise
 warmup: zeros       # window before k*n+1 frames: zeros (authors' script) | repeat (first frame)
 streaming: true     # false: re-encode the whole window every frame (same outputs, slower)
@@ -40,10 +45,10 @@ system: null        # filled from the checkpoint; here so that mulvprl-compare r
 
 hydra:
   run:
-    dir: ${paths.output_dir}/flights/${fly_label:${policy},${ckpt},${coll_ckpt}}/${world}/${run_slug:${hydra:job.override_dirname}}
+    dir: ${paths.output_dir}/flights/${fly_label:${policy},${ckpt},${coll_ckpt}}/${fly_where:${suite},${world}}/${run_slug:${hydra:job.override_dirname}}
   sweep:
     dir: ${paths.output_dir}/flights
-    subdir: ${fly_label:${policy},${ckpt},${coll_ckpt}}/${world}/${run_slug:${hydra:job.override_dirname}}
+    subdir: ${fly_label:${policy},${ckpt},${coll_ckpt}}/${fly_where:${suite},${world}}/${run_slug:${hydra:job.override_dirname}}
   callbacks:  # an unwritable output folder is a one-line error, not Hydra's traceback
     output_folder_check:
       _target_: mulvprl.apps.cli.OutputFolderCheck
@@ -59,8 +64,10 @@ hydra:
           - ckpt
           - coll_ckpt
           - world
+          - suite
           - video
           - threads
+          - streams
           - system
           - paths.root_dir
           - paths.output_dir

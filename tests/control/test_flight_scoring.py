@@ -63,7 +63,8 @@ def test_a_stop_in_front_of_the_end_wall_has_arrived() -> None:
     arrived = fly(world, pilot, Controller(FAST), CAMERA)
     assert arrived.outcome == "reached_end"
     assert arrived.progress_m >= world.length - FlightLimits().goal_zone_m
-    assert arrived.progress_fraction == pytest.approx(arrived.progress_m / world.length)
+    assert arrived.progress_fraction == 1.0  # all the way to the goal zone
+    assert halted.progress_fraction == pytest.approx(halted.progress_m / (world.length - 0.5))
     assert arrived.summary()["collisions"] == 0 and arrived.success
 
 

@@ -1,13 +1,17 @@
 """mulvprl-compare DIR... : the paper-style tables of every run under run or sweep directories.
 
-It takes directories, not a config, so it is plain argparse rather than a Hydra app.
+Given exactly two suite runs (mulvprl-fly suite=...) of the same suite and flight seeds, it also
+prints McNemar's exact test of their paired outcomes. It takes directories, not a config, so it
+is plain argparse rather than a Hydra app.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
+from typing import Any
 
 from mulvprl.apps.cli import check_writable
 from mulvprl.compare import (
@@ -17,7 +21,10 @@ from mulvprl.compare import (
     metric_key,
     write_comparison,
 )
+from mulvprl.control.scores import McNemar, mcnemar_exact, paired_outcomes
 from mulvprl.errors import MulvprlError, exit_on_user_error
+
+SUITE_MANIFEST, SUITE_FLIGHTS = "manifest.json", "flights.jsonl"
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -37,6 +44,43 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         "(default: %(default)s)",
     )
     return parser.parse_args(argv)
+
+
+def is_suite_run(path: Path) -> bool:
+    return (path / SUITE_MANIFEST).is_file() and (path / SUITE_FLIGHTS).is_file()
+
+
+def load_suite_run(path: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """A suite run's manifest and its flights' summaries (one JSON object per line)."""
+    try:
+        manifest = json.loads((path / SUITE_MANIFEST).read_text())
+        lines = (path / SUITE_FLIGHTS).read_text().splitlines()
+        return manifest, [json.loads(line) for line in lines if line.strip()]
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise MulvprlError(f"{path}: unreadable suite run ({error})") from None
+
+
+def paired_suite_test(a: Path, b: Path) -> McNemar:
+    """McNemar's exact test of two suite runs flown on the same suite worlds and flight seeds."""
+    (first, rows_a), (second, rows_b) = load_suite_run(a), load_suite_run(b)
+    for key in ("hash", "flight_seeds"):
+        if first.get(key) != second.get(key):
+            raise MulvprlError(
+                f"{a} and {b}: different suite {key} ({first.get(key)} vs {second.get(key)}); "
+                "a paired test needs the same worlds and flight seeds"
+            )
+    x, y, _ = paired_outcomes(rows_a, rows_b)
+    return mcnemar_exact(x, y)
+
+
+def mcnemar_line(a: Path, b: Path) -> str:
+    """One line: each run's successes on the common flights, the discordant flights, p."""
+    test = paired_suite_test(a, b)
+    names = [load_suite_run(p)[0].get("system", str(p)) for p in (a, b)]
+    return (
+        f"McNemar, {test.n} paired flights: only {names[0]} ({a}) succeeded on {test.a_only}, "
+        f"only {names[1]} ({b}) on {test.b_only}; exact two-sided p = {test.p_value:.4g}"
+    )
 
 
 def run(args: argparse.Namespace) -> list[Path]:
@@ -69,6 +113,8 @@ def run(args: argparse.Namespace) -> list[Path]:
     print(f"{finished} finished runs in {groups} groups, {failed} without results")
     for path in paths:
         print(f"wrote {path}")
+    if len(args.dirs) == 2 and all(is_suite_run(d) for d in args.dirs):
+        print(mcnemar_line(*args.dirs))
     return paths
 
 

@@ -1,15 +1,20 @@
-"""mulvprl-fly: fly a trained policy, or a reference, closed-loop through a named world.
+"""mulvprl-fly: fly a trained policy, or a reference, closed-loop through a named world, or
+through every world of a held-out suite in lockstep (`suite=heldout`).
 
-The run directory is deterministic per (policy or checkpoint, world, seed and other overrides),
-so a multirun over systems × worlds × seeds is a Table-7 analogue that `mulvprl-compare` reads
-(`mulvprl-compare outputs/flights --metrics flight/path_length_m flight/time_s ...`).
+The run directory is deterministic per (policy or checkpoint, world or suite, seed and other
+overrides), so a multirun over systems × worlds × seeds is a Table-7 analogue that
+`mulvprl-compare` reads (`mulvprl-compare outputs/flights --metrics flight/path_length_m ...`),
+and suite runs of several checkpoints of a system give its `suite/*` scores as mean ± std over
+its training seeds.
 """
 
 from __future__ import annotations
 
 import hashlib
+import json
 import logging
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -19,15 +24,24 @@ import torch
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
-from mulvprl.apps.checkpoints import load_policy
+from mulvprl.apps.checkpoints import load_policy, load_trained, trained_model
 from mulvprl.apps.cli import hydra_app
-from mulvprl.apps.run_dir import discard_failed_start, register_resolvers, write_json_atomic
+from mulvprl.apps.run_dir import (
+    METRICS_FILE,
+    discard_failed_start,
+    register_resolvers,
+    write_json_atomic,
+)
 from mulvprl.control import (
     OUTCOMES,
+    BatchPilot,
+    CameraPilots,
     Controller,
     ControllerParams,
     ExpertReference,
     FlightLimits,
+    FlightRecord,
+    FlightSpec,
     Pilot,
     PolicyPilot,
     StraightReference,
@@ -35,10 +49,17 @@ from mulvprl.control import (
     Window,
     annotate_frame,
     draw_flight,
+    draw_suite,
     fly,
+    fly_suite,
+    flying_policy,
+    reference_pilots,
+    suite_flights,
+    suite_metrics,
+    suite_scores,
 )
 from mulvprl.errors import MulvprlError, exit_on_user_error
-from mulvprl.sim import CAMERA_RATE_HZ, Camera, named_world
+from mulvprl.sim import CAMERA_RATE_HZ, Camera, flight_suite, named_world, suite_manifest
 
 log = logging.getLogger(__name__)
 REFERENCES = ("expert", "straight")
@@ -53,6 +74,17 @@ TABLE_METRICS = (
     "flight/trapped",
 )
 
+# `mulvprl-compare outputs/flights --metrics ...` with these gives the suite's headline scores
+SUITE_METRICS = (
+    "suite/success",
+    "suite/success_lo",
+    "suite/success_hi",
+    "suite/progress",
+    "suite/collisions_per_km",
+    "suite/trapped_rate",
+    "suite/mean_speed",
+)
+
 
 def fly_label(policy: str, ckpt: str | None, coll_ckpt: str | None = None) -> str:
     """A folder name per flying policy: the reference's name, or the checkpoint's run and a hash."""
@@ -65,10 +97,17 @@ def fly_label(policy: str, ckpt: str | None, coll_ckpt: str | None = None) -> st
     return f"{readable}-{hashlib.sha1(identity.encode()).hexdigest()[:8]}"
 
 
+def fly_where(suite: str | None, world: str) -> str:
+    """The folder of a flight below its policy's: the world, or `suite=NAME` for a suite run."""
+    return f"suite={suite}" if suite else str(world)
+
+
 def register_fly_resolvers() -> None:
     register_resolvers()
     if not OmegaConf.has_resolver("fly_label"):
         OmegaConf.register_new_resolver("fly_label", fly_label)
+    if not OmegaConf.has_resolver("fly_where"):
+        OmegaConf.register_new_resolver("fly_where", fly_where)
 
 
 register_fly_resolvers()
@@ -176,8 +215,109 @@ def run_flight(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
     return metrics
 
 
+SUITE_FILES = ("manifest.json", "flights.jsonl", "scores.json", "suite.png")
+
+
+def suite_data(name: str, manifest_hash: str, seeds: Sequence[int]) -> str:
+    """metrics.json's `data` of a suite run: the suite, its worlds' hash and the flight seeds,
+    so that mulvprl-compare never averages runs that flew different flights."""
+    return f"{name}@{manifest_hash[:8]}/seeds={','.join(str(s) for s in seeds)}"
+
+
+def build_suite_pilot(
+    cfg: DictConfig, flights: Sequence[FlightSpec]
+) -> tuple[BatchPilot, str, tuple[int, int], bool, int | None]:
+    """(batch pilot, system, native camera size (W, H), streams?, training seed) for the suite."""
+    if cfg.policy not in POLICIES:
+        raise MulvprlError(f"policy={cfg.policy}: expected one of {', '.join(POLICIES)}")
+    if cfg.policy in REFERENCES:
+        size = (int(cfg.reference_data.width), int(cfg.reference_data.height))
+        return reference_pilots(cfg.policy, flights), str(cfg.policy), size, False, None
+    if not cfg.ckpt:
+        raise MulvprlError("ckpt: required with policy=model (or use policy=expert|straight)")
+    streams = len(flights) if cfg.streams is None else int(cfg.streams)
+    if streams < 1:
+        raise MulvprlError(f"streams={cfg.streams}: expected null (all flights) or >= 1")
+    trained = load_trained(cfg.ckpt)
+    coll = trained_model(load_trained(cfg.coll_ckpt), "coll_ckpt") if cfg.coll_ckpt else None
+    loaded = flying_policy(trained_model(trained, "ckpt"), coll, cfg.warmup, cfg.streaming, streams)
+    seed = trained.config.get("seed")
+    seed = seed if isinstance(seed, int) and not isinstance(seed, bool) else None
+    return CameraPilots(loaded.policy), loaded.system, loaded.frame_size, loaded.streaming, seed
+
+
+def run_suite(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
+    """Fly every world of `suite` × `flight_seeds` in lockstep; write manifest.json,
+    flights.jsonl, scores.json, suite.png and metrics.json (last); return the metrics."""
+    torch.set_num_threads(int(cfg.threads))
+    cv2.setNumThreads(1)
+    if cfg.video:
+        raise MulvprlError("video: one flight's camera; not with suite= (fly that world alone)")
+    seeds = [int(s) for s in cfg.flight_seeds]
+    if len(set(seeds)) != len(seeds):
+        raise MulvprlError(f"flight_seeds={seeds}: expected distinct seeds")
+    suite = flight_suite(str(cfg.suite))
+    flights = suite_flights(suite, seeds)
+    pilot, system, size, streaming, training_seed = build_suite_pilot(cfg, flights)
+    width = int(cfg.camera.width or size[0])
+    height = int(cfg.camera.height or size[1])
+    camera = Camera(width=width, height=height, noise_std=float(cfg.camera.noise_std))
+    controller = ControllerParams(**cfg.controller)
+    limits = FlightLimits(**cfg.limits)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    (run_dir / METRICS_FILE).unlink(missing_ok=True)  # a failed rerun leaves no stale results
+    worlds = suite_manifest(suite)
+    manifest = {
+        "suite": str(cfg.suite),
+        **worlds,
+        "flight_seeds": seeds,
+        "policy": str(cfg.policy),
+        "system": system,
+        "ckpt": cfg.ckpt,
+        "coll_ckpt": cfg.coll_ckpt,
+        "training_seed": training_seed,
+        "camera": [width, height],
+        "noise": bool(cfg.noise),
+        "streaming": streaming,
+        "controller": OmegaConf.to_container(cfg.controller),
+        "limits": OmegaConf.to_container(cfg.limits),
+    }
+    write_json_atomic(run_dir / "manifest.json", manifest)
+
+    def done(index: int, record: FlightRecord) -> None:
+        log.info(
+            "%s seed %d: %s after %.1f m, %.1f s",
+            record.world,
+            record.seed,
+            record.outcome,
+            record.path_length_m,
+            record.time_s,
+        )
+
+    records = fly_suite(flights, pilot, camera, controller, limits, cfg.noise, on_done=done)
+    rows = [{**r.summary(), "kind": f.kind} for f, r in zip(flights, records, strict=True)]
+    with open(run_dir / "flights.jsonl", "w") as out:
+        out.writelines(json.dumps(row) + "\n" for row in rows)
+    scores = suite_scores(rows)
+    write_json_atomic(run_dir / "scores.json", scores)
+    n = len(seeds)  # suite_flights: world by world, every seed of a world in a row
+    per_world = [records[i * n : (i + 1) * n] for i in range(len(suite))]
+    cv2.imwrite(str(run_dir / "suite.png"), draw_suite([w.world for w in suite], per_world))
+    metrics = {
+        "system": system,
+        "data": suite_data(str(cfg.suite), worlds["hash"], seeds),
+        "seed": training_seed,
+        "suite/name": str(cfg.suite),
+        "suite/hash": worlds["hash"],
+        "suite/flight_seeds": ",".join(str(s) for s in seeds),
+        **suite_metrics(scores),
+    }
+    write_json_atomic(run_dir / METRICS_FILE, metrics)
+    return metrics
+
+
 # What a flight writes into its run directory, removed again when it fails (no metrics.json).
-FLIGHT_FILES = (".hydra", "flight.json", "flight.png", "camera.mp4", "camera.gif")
+FLIGHT_FILES = (".hydra", "flight.json", "flight.png", "camera.mp4", "camera.gif", *SUITE_FILES)
 
 
 @hydra_app("fly")
@@ -186,12 +326,20 @@ def main(cfg: DictConfig) -> None:
     run_dir = Path(hydra_cfg.runtime.output_dir)
     with exit_on_user_error():
         try:
-            m = run_flight(cfg, run_dir)
+            m = (run_suite if cfg.suite else run_flight)(cfg, run_dir)
         except Exception:
             # A failed flight is no row of mulvprl-compare (it used to be one with system None).
             own = [*FLIGHT_FILES, f"{hydra_cfg.job.name}.log"]
             discard_failed_start(run_dir, Path(cfg.paths.output_dir), own)
             raise
+    if cfg.suite:
+        print(
+            f"{m['system']} on suite {m['suite/name']} ({m['suite/flights']} flights): success "
+            f"{m['suite/success']:.0%} [{m['suite/success_lo']:.0%}, {m['suite/success_hi']:.0%}],"
+            f" progress {m['suite/progress']:.0%}, trapped {m['suite/trapped_rate']:.0%} "
+            f"-> {run_dir}"
+        )
+        return
     print(
         f"{m['system']} in {m['data']} (seed {m['seed']}): {m['flight/outcome']} after "
         f"{m['flight/path_length_m']:.1f} m, {m['flight/time_s']:.1f} s -> {run_dir}"

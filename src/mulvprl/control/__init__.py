@@ -36,7 +36,7 @@ from mulvprl.control.policies import (
     flying_policy,
     policy_from_trained,
 )
-from mulvprl.control.recording import VideoWriter, annotate_frame, draw_flight
+from mulvprl.control.recording import VideoWriter, annotate_frame, draw_flight, draw_suite
 from mulvprl.control.scores import (
     McNemar,
     group_scores,
@@ -93,6 +93,7 @@ __all__ = [
     "annotate_frame",
     "coverage_m2",
     "draw_flight",
+    "draw_suite",
     "fly",
     "fly_suite",
     "flying_policy",

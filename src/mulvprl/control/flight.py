@@ -148,6 +148,7 @@ class FlightRecord:
     seed: int | None = None
     trapped_time_s: float = 0.0
     coverage_m2: float = 0.0
+    goal_m: float | None = None  # progress that arrives (None: the centreline's length)
 
     @property
     def time_s(self) -> float:
@@ -163,7 +164,10 @@ class FlightRecord:
 
     @property
     def progress_fraction(self) -> float:
-        return self.progress_m / self.world_length_m if self.world_length_m > 0 else 0.0
+        """How much of the way to the goal zone (or along the whole centreline) was flown: 1.0
+        for every flight that arrived."""
+        goal = self.world_length_m if self.goal_m is None else self.goal_m
+        return min(1.0, self.progress_m / goal) if goal > 0 else 0.0
 
     @property
     def success(self) -> bool:
@@ -329,6 +333,7 @@ class FlightRun:
             seed=self.seed,
             trapped_time_s=self._trapped_time_s(),
             coverage_m2=coverage_m2(trajectory[:, :2]),
+            goal_m=self.goal_m if self.stop_at_end else None,
         )
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from types import TracebackType
 
@@ -116,3 +117,42 @@ class VideoWriter:
         tb: TracebackType | None,
     ) -> None:
         self.close()
+
+
+def draw_suite(
+    worlds: Sequence[World],
+    records: Sequence[Sequence[FlightRecord]],
+    cell: tuple[int, int] = (420, 320),
+    columns: int = 6,
+) -> np.ndarray:
+    """One BGR picture of a suite: per world its map (named in the corner) with every flight's
+    path (red where it collided) and their outcomes below, drawn to fit a `cell` (W, H) of a
+    grid."""
+    width, height = cell
+    tiles = []
+    for world, flown in zip(worlds, records, strict=True):
+        crashed = [r.poses for r in flown if r.outcome == "collision"]
+        paths = [r.poses for r in flown if r.outcome != "collision"]
+        extent = np.ptp(world.segments.reshape(-1, 2), axis=0) + 1.0  # draw_map's 0.5 m margins
+        px_per_m = min(width / extent[0], (height - 22) / extent[1])
+        image = draw_map(world, paths, crashed, px_per_m=px_per_m)[: height - 22, :width]
+        tile = np.full((height, width, 3), 255, dtype=np.uint8)
+        tile[: image.shape[0], : image.shape[1]] = image
+        outcomes = ", ".join(r.outcome for r in flown)
+        cv2.putText(
+            tile,
+            outcomes[:64],
+            (4, height - 7),
+            cv2.FONT_HERSHEY_SIMPLEX,
+            0.4,
+            (0, 0, 0),
+            1,
+            cv2.LINE_AA,
+        )
+        cv2.rectangle(tile, (0, 0), (width - 1, height - 1), (200, 200, 200), 1)
+        tiles.append(tile)
+    columns = max(1, min(columns, len(tiles)))
+    blank = np.full((height, width, 3), 255, dtype=np.uint8)
+    tiles += [blank] * (-len(tiles) % columns)
+    rows = [np.hstack(tiles[i : i + columns]) for i in range(0, len(tiles), columns)]
+    return np.vstack(rows)
