@@ -224,15 +224,26 @@ def suite_data(name: str, manifest_hash: str, seeds: Sequence[int]) -> str:
     return f"{name}@{manifest_hash[:8]}/seeds={','.join(str(s) for s in seeds)}"
 
 
-def build_suite_pilot(
-    cfg: DictConfig, flights: Sequence[FlightSpec]
-) -> tuple[BatchPilot, str, tuple[int, int], bool, int | None]:
-    """(batch pilot, system, native camera size (W, H), streams?, training seed) for the suite."""
+@dataclass(frozen=True)
+class SuitePilot:
+    """What flies a suite and what its manifest says about it."""
+
+    pilot: BatchPilot
+    system: str
+    size: tuple[int, int]  # native camera size (W, H)
+    streaming: bool
+    training_seed: int | None = None  # the checkpoint's run config's seed (references: none)
+    window: Window | None = None
+    coll_window: Window | None = None
+
+
+def build_suite_pilot(cfg: DictConfig, flights: Sequence[FlightSpec]) -> SuitePilot:
+    """The batch pilot of `policy` / `ckpt` for the suite's flights (`streams` of them at once)."""
     if cfg.policy not in POLICIES:
         raise MulvprlError(f"policy={cfg.policy}: expected one of {', '.join(POLICIES)}")
     if cfg.policy in REFERENCES:
         size = (int(cfg.reference_data.width), int(cfg.reference_data.height))
-        return reference_pilots(cfg.policy, flights), str(cfg.policy), size, False, None
+        return SuitePilot(reference_pilots(cfg.policy, flights), str(cfg.policy), size, False)
     if not cfg.ckpt:
         raise MulvprlError("ckpt: required with policy=model (or use policy=expert|straight)")
     streams = len(flights) if cfg.streams is None else int(cfg.streams)
@@ -242,8 +253,19 @@ def build_suite_pilot(
     coll = trained_model(load_trained(cfg.coll_ckpt), "coll_ckpt") if cfg.coll_ckpt else None
     loaded = flying_policy(trained_model(trained, "ckpt"), coll, cfg.warmup, cfg.streaming, streams)
     seed = trained.config.get("seed")
-    seed = seed if isinstance(seed, int) and not isinstance(seed, bool) else None
-    return CameraPilots(loaded.policy), loaded.system, loaded.frame_size, loaded.streaming, seed
+    return SuitePilot(
+        CameraPilots(loaded.policy),
+        loaded.system,
+        loaded.frame_size,
+        loaded.streaming,
+        seed if isinstance(seed, int) and not isinstance(seed, bool) else None,
+        loaded.window,
+        loaded.coll_window,
+    )
+
+
+def _described(window: Window | None) -> dict[str, float | int] | None:
+    return None if window is None else window.describe(1.0 / CAMERA_RATE_HZ)
 
 
 def run_suite(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
@@ -258,9 +280,10 @@ def run_suite(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
         raise MulvprlError(f"flight_seeds={seeds}: expected distinct seeds")
     suite = flight_suite(str(cfg.suite))
     flights = suite_flights(suite, seeds)
-    pilot, system, size, streaming, training_seed = build_suite_pilot(cfg, flights)
-    width = int(cfg.camera.width or size[0])
-    height = int(cfg.camera.height or size[1])
+    flying = build_suite_pilot(cfg, flights)
+    system, training_seed = flying.system, flying.training_seed
+    width = int(cfg.camera.width or flying.size[0])
+    height = int(cfg.camera.height or flying.size[1])
     camera = Camera(width=width, height=height, noise_std=float(cfg.camera.noise_std))
     controller = ControllerParams(**cfg.controller)
     limits = FlightLimits(**cfg.limits)
@@ -278,8 +301,14 @@ def run_suite(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
         "training_seed": training_seed,
         "camera": [width, height],
         "noise": bool(cfg.noise),
-        "streaming": streaming,
-        "controller": OmegaConf.to_container(cfg.controller),
+        "streaming": flying.streaming,
+        "controller": {
+            **OmegaConf.to_container(cfg.controller),
+            "dt_s": 1.0 / CAMERA_RATE_HZ,
+            "alpha_step": round(controller.alpha_step(1.0 / CAMERA_RATE_HZ), 9),
+        },
+        "window": _described(flying.window),
+        "coll_window": _described(flying.coll_window),
         "limits": OmegaConf.to_container(cfg.limits),
     }
     write_json_atomic(run_dir / "manifest.json", manifest)
@@ -294,7 +323,7 @@ def run_suite(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
             record.time_s,
         )
 
-    records = fly_suite(flights, pilot, camera, controller, limits, cfg.noise, on_done=done)
+    records = fly_suite(flights, flying.pilot, camera, controller, limits, cfg.noise, on_done=done)
     rows = [{**r.summary(), "kind": f.kind} for f, r in zip(flights, records, strict=True)]
     with open(run_dir / "flights.jsonl", "w") as out:
         out.writelines(json.dumps(row) + "\n" for row in rows)
