@@ -48,6 +48,24 @@ flight_validation:
   seed: ${oc.select:data.simulate.seed,null}
   time_limit_s: 300.0
   monitor: true
+# DAgger (docs/training.md): rounds > 0 flies the trained policy through the training worlds
+# (`worlds`: null = all that data.simulate's scale and seed record, N = the first N, or a list of
+# named worlds), flights_per_world flights each (the first from the start, the others from random
+# centreline points), each for at most time_limit_s (or trapped: no progress in trap_time_s),
+# labels the states it visited with the expert's steering and the collision rule, adds them to
+# the training split (flights of at least min_frames frames), and trains again: every stage
+# (retrain: all) or only the final one on round 0's earlier stages (retrain: final). Round r lives
+# in <run dir>/round<r>/ (its dataset in round<r>/data/); a rerun continues where it stopped.
+dagger:
+  rounds: 0
+  retrain: all
+  worlds: null
+  scale: ${oc.select:data.simulate.scale,null}
+  seed: ${oc.select:data.simulate.seed,null}
+  flights_per_world: 1
+  time_limit_s: 60.0
+  trap_time_s: 10.0
+  min_frames: 10
 # Host memory on CPU (mulvprl.memory): before each stage the peak of a training step is estimated;
 # above budget_gb (or the memory available) the encoders recompute their activations in the
 # backward pass instead of keeping them (checkpointing: auto | always | never), and a step that

@@ -14,15 +14,8 @@ import numpy as np
 import torch
 from torch import nn
 
-from mulvprl.control import (
-    Controller,
-    ControllerParams,
-    FlightLimits,
-    FlightRecord,
-    PolicyPilot,
-    fly,
-    policy_from_trained,
-)
+from mulvprl.control import ControllerParams, FlightLimits, FlightRecord, policy_from_trained
+from mulvprl.control.lockstep import CameraPilots, FlightSpec, fly_suite
 from mulvprl.errors import MulvprlError
 from mulvprl.sim import Camera, World
 
@@ -63,17 +56,15 @@ def fly_module(
     seed: int = 0,
     goal_zone_m: float = GOAL_ZONE_M,
 ) -> FlightScores:
-    """Fly `module` (a trained stage, CPU) once through each world from its start, with the
-    recorder's camera at the data's frame size and sensor noise drawn from `seed + i`."""
-    policy = policy_from_trained(module, data)
+    """Fly `module` (a trained stage, CPU) once through each world from its start, all worlds in
+    lockstep (one batched policy call per step), with the recorder's camera at the data's frame
+    size and sensor noise drawn from `seed + i` for world i."""
+    policy = policy_from_trained(module, data, streams=len(worlds))
     camera = Camera(width=int(data["width"]), height=int(data["height"]), noise_std=2.0)
-    limits = FlightLimits(max_time_s=time_limit_s)
-    pilot = PolicyPilot(policy)
-    flights = [
-        fly(world, pilot, Controller(controller), camera, seed=seed + i, limits=limits)
-        for i, world in enumerate(worlds)
-    ]
-    return score_flights(flights, goal_zone_m)
+    limits = FlightLimits(max_time_s=time_limit_s, goal_zone_m=goal_zone_m)
+    flights = [FlightSpec(world, seed + i) for i, world in enumerate(worlds)]
+    records = fly_suite(flights, CameraPilots(policy), camera, controller, limits)
+    return score_flights(records, goal_zone_m)
 
 
 class FlightValidation(pl.Callback):

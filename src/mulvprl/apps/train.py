@@ -26,6 +26,7 @@ from lightning.pytorch.utilities import rank_zero_only
 from omegaconf import DictConfig, OmegaConf, open_dict
 
 from mulvprl.allocator import keep_freed_memory, return_freed_memory
+from mulvprl.apps.checkpoints import load_trained, trained_model
 from mulvprl.apps.cli import hydra_app
 from mulvprl.apps.console import (
     PhaseTimer,
@@ -47,6 +48,8 @@ from mulvprl.apps.run_dir import (
     run_lock,
     write_json_atomic,
 )
+from mulvprl.control import flying_policy
+from mulvprl.control.dagger import DaggerFlights, fly_visits
 from mulvprl.errors import MulvprlError, exit_on_user_error
 from mulvprl.lightning_modules import (
     AtomicCheckpointIO,
@@ -58,12 +61,14 @@ from mulvprl.lightning_modules import (
 from mulvprl.lightning_modules.flight_validation import PROGRESS, FlightValidation
 from mulvprl.memory import GIB, estimate, plan_checkpointing
 from mulvprl.models import count_parameters, trainable_parameters
-from mulvprl.sim import World, named_world
+from mulvprl.sim import Camera, World, named_world
+from mulvprl.sim.dagger import RoundSummary, read_round, recorded_worlds, write_round
 from mulvprl.sim.recorder import dataset_worlds
-from mulvprl.tasks import VALIDATION
+from mulvprl.tasks import TRAINING, VALIDATION
 
 log = logging.getLogger(__name__)
 register_resolvers()
+DAGGER_STREAMS = 16  # DAgger flights flown at once (one batched policy call per step)
 # Expected here, so not worth a user's attention: stage II keeps its frozen backbone in eval mode
 # on purpose, and the best and the last checkpoint share the stage folder.
 warnings.filterwarnings("ignore", message=r"Found \d+ module\(s\) in eval mode")
@@ -171,8 +176,11 @@ def stable_best(best_model_path: str, stage_dir: Path) -> str:
     return best_model_path or str(stage_dir / "last.ckpt")
 
 
-def train(cfg: DictConfig, run_dir: Path, timer: PhaseTimer | None = None) -> dict[str, Any]:
-    """Fit every stage of `cfg.stages` in order, test the last one, write metrics.json."""
+def train(
+    cfg: DictConfig, run_dir: Path, timer: PhaseTimer | None = None, label: str = ""
+) -> dict[str, Any]:
+    """Fit every stage of `cfg.stages` in order, test the last one, write metrics.json. `label`
+    prefixes the stage names in timings and logger runs (a DAgger round's `round1/`)."""
     timer = timer or PhaseTimer()
     # Under DDP every process runs this function; only the first one writes run files.
     is_main = rank_zero_only.rank == 0
@@ -215,7 +223,7 @@ def train(cfg: DictConfig, run_dir: Path, timer: PhaseTimer | None = None) -> di
         else:  # the final stage, tested again: its training rows stay, its test rows go
             resume_from, last = None, stage_dir / "last.ckpt"
             resume_step = checkpoint_step(last) if last.is_file() else None
-        job = LogJob(stage_dir, run_dir, name, name, run_info, tags=run_tags(config))
+        job = LogJob(stage_dir, run_dir, label + name, name, run_info, tags=run_tags(config))
         loggers = build_loggers(cfg.get("logger"), job, resume_step)
         for logger in loggers:
             logger.log_hyperparams(config)
@@ -245,11 +253,11 @@ def train(cfg: DictConfig, run_dir: Path, timer: PhaseTimer | None = None) -> di
         if done is None:
             what = f"experiment={run_info['system']} data={cfg.data.name} stage {name}"
             fit_in_memory(cfg, what, module, trainer, datamodule)
-            with timer(name, "fit"):
+            with timer(label + name, "fit"):
                 trainer.fit(module, datamodule=datamodule, ckpt_path=resume_from)
             precompute = getattr(module, "precompute_seconds", None)
             if precompute is not None:
-                timer.phases.append((name, "  of which features", precompute))
+                timer.phases.append((label + name, "  of which features", precompute))
             best[name] = stable_best(trainer.checkpoint_callback.best_model_path, stage_dir)
             if is_main:
                 done = {"best_checkpoint": best[name], "validation": record.metrics}
@@ -257,7 +265,7 @@ def train(cfg: DictConfig, run_dir: Path, timer: PhaseTimer | None = None) -> di
         if name != final:
             finish_loggers(trainer.loggers)
 
-    with timer(final, "test"):
+    with timer(label + final, "test"):
         results = trainer.test(module, datamodule=datamodule, ckpt_path=best[final])[0]
     finish_loggers(trainer.loggers)
     metrics = {
@@ -282,18 +290,138 @@ def scored_frames(trainer: pl.Trainer, datamodule: Any) -> dict[str, int | str]:
     return datamodule.scored_frames("testing", int(tested) if math.isfinite(tested) else None)
 
 
+def dagger_rounds(cfg: DictConfig) -> int:
+    rounds = int((cfg.get("dagger") or {}).get("rounds") or 0)
+    if rounds < 0:
+        raise MulvprlError(f"dagger.rounds={rounds}: expected 0 (no DAgger) or more rounds")
+    return rounds
+
+
+def round_dir(run_dir: Path, index: int) -> Path:
+    """A DAgger round's own run directory (its stages, metrics.json; its dataset in data/)."""
+    return run_dir / f"round{index}"
+
+
+def round_config(cfg: DictConfig, data_root: Path | None) -> DictConfig:
+    """The run config of one DAgger round: resumed where it stopped, on its own dataset."""
+    out = copy.deepcopy(cfg)
+    with open_dict(out):
+        out.resume = True
+        if data_root is not None:
+            out.data.root = str(data_root)
+    return out
+
+
+def check_recorded(worlds: list[World], root: Path, node: DictConfig) -> None:
+    """The worlds DAgger flies must be the dataset's training worlds (where its meta.json files
+    name them): other worlds' states would be labelled for geometry the data never saw."""
+    recorded = recorded_worlds(root)
+    if recorded and (unknown := sorted({w.name for w in worlds} - recorded)):
+        raise MulvprlError(
+            f"dagger.scale={node.scale}, dagger.seed={node.seed}: world {unknown[0]} is not one "
+            f"of {root}'s training worlds ({', '.join(sorted(recorded))}); set them to the "
+            "scale and seed the dataset was recorded with"
+        )
+
+
+def dagger_data(
+    cfg: DictConfig, index: int, out: Path, previous: Path, ckpt: str, worlds: list[World]
+) -> RoundSummary:
+    """Round `index`'s dataset at `out` (kept when a finished one is there): `previous` plus the
+    states that the policy of `ckpt` visits in `worlds`, labelled by the expert."""
+    done = read_round(out)
+    if done is not None:
+        return done
+    node = cfg.dagger
+    if index == 1:
+        check_recorded(worlds, previous, node)
+    flights = DaggerFlights(
+        int(node.flights_per_world), float(node.time_limit_s), float(node.trap_time_s)
+    )
+    count = len(worlds) * flights.flights_per_world
+    model = trained_model(load_trained(ckpt), f"round {index - 1}'s policy")
+    policy = flying_policy(model, streams=min(count, DAGGER_STREAMS)).policy
+    camera = Camera(width=int(cfg.data.width), height=int(cfg.data.height), noise_std=2.0)
+    visits = fly_visits(policy, worlds, camera, flights, seed=[int(cfg.seed), index])
+    image_format = str((cfg.data.get("simulate") or {}).get("image_format") or "jpg")
+    summary = write_round(
+        out, previous, visits, index, camera, int(cfg.seed), image_format, int(node.min_frames)
+    )
+    log.info(
+        f"DAgger round {index}: {summary.experiments} flights, {summary.frames} frames added "
+        f"({summary.outcomes})"
+    )
+    return summary
+
+
+def train_dagger(cfg: DictConfig, run_dir: Path, timer: PhaseTimer) -> dict[str, Any]:
+    """DAgger (docs/training.md): round 0 trains on the data; round r flies round r−1's policy
+    through the training worlds, adds the states it visited, labelled by the expert, to the
+    training split of a new dataset, and trains again (every stage, or with
+    `dagger.retrain=final` the final one on round 0's earlier stages). Each round is a run
+    directory of its own, so a rerun continues in the round and stage it was in; the run's
+    metrics.json is the last round's, written when every round is done."""
+    node, rounds = cfg.dagger, dagger_rounds(cfg)
+    if "ddp" in str(cfg.trainer.get("strategy") or ""):
+        raise MulvprlError(
+            f"dagger.rounds={rounds}: DAgger flies and writes its data in one process; train it "
+            "without DDP (trainer=default)"
+        )
+    if node.retrain not in ("all", "final"):
+        raise MulvprlError(f"dagger.retrain={node.retrain}: expected all or final")
+    metrics_path = run_dir / METRICS_FILE
+    if not cfg.resume:
+        for index in range(rounds + 1):
+            shutil.rmtree(round_dir(run_dir, index), ignore_errors=True)
+        metrics_path.unlink(missing_ok=True)
+    elif metrics_path.is_file():
+        log.info(f"Run already finished; results in {metrics_path} (resume=false to train again)")
+        return read_json(metrics_path) or {}
+    worlds = sim_worlds("dagger", node.worlds, TRAINING, node.scale, node.seed)
+    if (Path(cfg.data.root) / TRAINING).is_dir():  # else recorded by round 0, checked after it
+        check_recorded(worlds, Path(cfg.data.root), node)
+    final = list(cfg.stages)[-1]
+    data_root, metrics, added = None, {}, []
+    for index in range(rounds + 1):
+        here = round_dir(run_dir, index)
+        if index:
+            previous = data_root or Path(cfg.data.root)
+            data_root = here / "data"
+            with timer(f"round{index}", "DAgger flights, data"):
+                ckpt = metrics["checkpoints"][final]
+                added.append(dagger_data(cfg, index, data_root, previous, ckpt, worlds))
+            if node.retrain == "final":
+                for name in list(cfg.stages)[:-1]:
+                    done = round_dir(run_dir, index - 1) / name / STAGE_DONE_FILE
+                    if not (here / name / STAGE_DONE_FILE).is_file():
+                        (here / name).mkdir(parents=True, exist_ok=True)
+                        shutil.copyfile(done, here / name / STAGE_DONE_FILE)
+        metrics = train(round_config(cfg, data_root), here, timer, label=f"round{index}/")
+    metrics = {
+        **metrics,
+        "dagger/rounds": rounds,
+        "dagger/experiments": sum(s.experiments for s in added),
+        "dagger/frames": sum(s.frames for s in added),
+    }
+    write_json_atomic(metrics_path, metrics)
+    return metrics
+
+
 def locked_train(
     cfg: DictConfig, run_dir: Path, timer: PhaseTimer, log_file: str
 ) -> dict[str, Any]:
     """`train` holding the run directory's lock; a start that fails before its first checkpoint
     leaves no run folder behind. DDP's other ranks join the rank-0 process that holds the lock."""
+    rounds = dagger_rounds(cfg)
+    run = train_dagger if rounds else train
     if rank_zero_only.rank != 0:
-        return train(cfg, run_dir, timer)
+        return run(cfg, run_dir, timer)
     with run_lock(run_dir):
         try:
-            return train(cfg, run_dir, timer)
+            return run(cfg, run_dir, timer)
         except Exception:
             own = [".hydra", log_file, *cfg.stages, "wandb", LOCK_FILE]
+            own += [round_dir(run_dir, r).name for r in range(rounds + 1)] if rounds else []
             if discard_failed_start(run_dir, Path(cfg.paths.output_dir), own):
                 log.info(f"Removed {run_dir}: the run failed before its first checkpoint")
             raise
@@ -305,7 +433,9 @@ def optimized_value(cfg: DictConfig, run_dir: Path) -> float | None:
     name = cfg.get("optimized_metric")
     if name is None:
         return None
-    done_path = run_dir / list(cfg.stages)[-1] / STAGE_DONE_FILE
+    rounds = dagger_rounds(cfg)
+    done_path = (round_dir(run_dir, rounds) if rounds else run_dir) / list(cfg.stages)[-1]
+    done_path = done_path / STAGE_DONE_FILE
     stored = (read_json(done_path) or {}).get("validation")
     if stored is None:
         raise MulvprlError(

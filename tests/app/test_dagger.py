@@ -1,0 +1,101 @@
+"""DAgger through mulvprl-train: rounds as run directories of their own, each on the previous
+round's data plus its policy's visited states, and a rerun that continues where it stopped."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import lightning.pytorch as pl
+import pytest
+import torch
+
+from mulvprl.apps import train as train_app
+from mulvprl.datamodules.layout import read_split
+from mulvprl.errors import MulvprlError
+from mulvprl.tasks import TRAINING
+
+DAGGER = (
+    "debug=smoke",
+    "dagger.rounds=1",
+    "dagger.scale=tiny",
+    "dagger.seed=0",
+    "dagger.time_limit_s=3",
+)
+
+
+def fits(monkeypatch) -> list[str]:
+    """The stage folders Trainer.fit trains, in order."""
+    fitted: list[str] = []
+    fit = pl.Trainer.fit
+
+    def counting(self, *args, **kwargs):
+        fitted.append(self.default_root_dir)
+        return fit(self, *args, **kwargs)
+
+    monkeypatch.setattr(pl.Trainer, "fit", counting)
+    return fitted
+
+
+def test_one_dagger_round_end_to_end_and_resumed(
+    compose_train, tiny_sim_root: Path, tmp_path: Path, monkeypatch
+) -> None:
+    cfg = compose_train(*DAGGER)
+    run_dir = tmp_path / "run"
+    metrics = train_app.locked_train(cfg, run_dir, train_app.PhaseTimer(), "train.log")
+    data = run_dir / "round1" / "data"
+    names = {t.name for t in read_split(data, TRAINING)}
+    base = {t.name for t in read_split(tiny_sim_root, TRAINING)}
+    added = names - base
+    assert base < names and added
+    assert all(n.startswith(("dagger1_steer", "dagger1_collision")) for n in added)
+    assert metrics["dagger/experiments"] * 2 == len(added)
+    assert metrics["dagger/frames"] > 0
+    # the run's results are the last round's, trained on its dataset
+    last = json.loads((run_dir / "round1" / "metrics.json").read_text())
+    assert {k: v for k, v in metrics.items() if not k.startswith("dagger/")} == last
+    assert json.loads((run_dir / "metrics.json").read_text()) == metrics
+    head = torch.load(metrics["checkpoints"]["head"], weights_only=False)
+    assert head["mulvprl"]["config"]["data"]["root"] == str(data)
+    assert Path(metrics["checkpoints"]["contrastive"]).parent == run_dir / "round1" / "contrastive"
+
+    # interrupted in round 1's stage II: a rerun trains that stage only, on the same data
+    for path in (run_dir / "metrics.json", run_dir / "round1" / "metrics.json"):
+        path.unlink()
+    for path in (run_dir / "round1" / "head").iterdir():
+        path.unlink() if path.is_file() else None
+    (run_dir / "round1" / "head" / "done.json").unlink(missing_ok=True)
+    written = (data / "dagger.json").stat().st_mtime_ns
+    fitted = fits(monkeypatch)
+    monkeypatch.setattr(train_app, "fly_visits", lambda *a, **k: pytest.fail("flew again"))
+    again = train_app.locked_train(cfg, run_dir, train_app.PhaseTimer(), "train.log")
+    assert [Path(f).name for f in fitted] == ["head"] and "round1" in fitted[0]
+    assert (data / "dagger.json").stat().st_mtime_ns == written
+    assert again["dagger/frames"] == metrics["dagger/frames"]
+
+
+def test_retrain_final_reuses_round_zeros_earlier_stages(
+    compose_train, tmp_path: Path, monkeypatch
+) -> None:
+    cfg = compose_train(*DAGGER, "dagger.retrain=final", "dagger.worlds=1")
+    run_dir = tmp_path / "run"
+    fitted = fits(monkeypatch)
+    metrics = train_app.train_dagger(cfg, run_dir, train_app.PhaseTimer())
+    assert [Path(f).parts[-2:] for f in fitted] == [
+        ("round0", "contrastive"),
+        ("round0", "head"),
+        ("round1", "head"),
+    ]
+    assert Path(metrics["checkpoints"]["contrastive"]).parent == run_dir / "round0" / "contrastive"
+    assert metrics["dagger/experiments"] == 1  # one world, one flight
+
+
+def test_dagger_needs_the_datasets_worlds(compose_train, tmp_path: Path) -> None:
+    # The tiny dataset's training worlds are those of scale=tiny, not of seed 1's small scale.
+    cfg = compose_train(*DAGGER, "dagger.scale=small", "dagger.seed=1", "dagger.retrain=final")
+    with pytest.raises(MulvprlError, match="not one of"):
+        train_app.train_dagger(cfg, tmp_path / "run", train_app.PhaseTimer())
+    with pytest.raises(MulvprlError, match=r"dagger\.retrain=some"):
+        train_app.train_dagger(
+            compose_train(*DAGGER, "dagger.retrain=some"), tmp_path / "x", train_app.PhaseTimer()
+        )
