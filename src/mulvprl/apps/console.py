@@ -123,7 +123,10 @@ class PhaseTimer:
         log.info(f"{stage}: {phase} took {format_seconds(seconds)}")
 
     def lines(self) -> list[str]:
-        return [f"  {stage:<12} {phase:<22} {format_seconds(s)}" for stage, phase, s in self.phases]
+        width = max([12, *(len(stage) for stage, _, _ in self.phases)])
+        return [
+            f"  {stage:<{width}} {phase:<22} {format_seconds(s)}" for stage, phase, s in self.phases
+        ]
 
 
 def format_seconds(seconds: float) -> str:
