@@ -24,6 +24,9 @@ class Camera:
     `noise_std` is the std of additive Gaussian sensor noise (grey levels), `motion_blur` the
     length in pixels (at 324 columns, scaled with the width) of a horizontal box blur. Both
     apply only when `render` gets an rng, so noise-free renders stay reproducible.
+    `pitch_deg` tilts the view up (+) or down by shifting the horizon (the ray caster's y-shear,
+    close to a true pitch for small angles); `exposure` scales the grey levels and `contrast`
+    stretches them about mid-grey, before blur and noise.
     """
 
     width: int = 324
@@ -32,6 +35,9 @@ class Camera:
     altitude: float = 0.7
     noise_std: float = 0.0
     motion_blur: float = 0.0
+    pitch_deg: float = 0.0
+    exposure: float = 1.0
+    contrast: float = 1.0
     _focal: float = field(init=False, repr=False)
     _off: np.ndarray = field(init=False, repr=False)
     _tan: np.ndarray = field(init=False, repr=False)
@@ -50,10 +56,15 @@ class Camera:
             raise MulvprlError(f"camera fov_deg={self.fov_deg}: expected 10..170 degrees")
         if self.altitude <= 0.0:
             raise MulvprlError(f"camera altitude={self.altitude}: expected > 0 metres")
+        if abs(self.pitch_deg) > 30.0:
+            raise MulvprlError(f"camera pitch_deg={self.pitch_deg}: expected -30..30 degrees")
         self._focal = (self.width / 2.0) / math.tan(math.radians(self.fov_deg) / 2.0)
         self._tan = (self.width / 2.0 - (np.arange(self.width) + 0.5)) / self._focal  # + = left
         self._off = np.arctan(self._tan)
-        self._dr = (np.arange(self.height) + 0.5 - self.height / 2.0).astype(np.float32)
+        rows = np.arange(self.height) + 0.5 - self.height / 2.0
+        if self.pitch_deg:  # nose up: the horizon moves down the image
+            rows = rows - self._focal * math.tan(math.radians(self.pitch_deg))
+        self._dr = rows.astype(np.float32)
         self._horizon = int(np.searchsorted(self._dr, 0.0, side="right"))
         self._cos = np.cos(self._off)
         below, above = self._dr[self._horizon :], -self._dr[: self._horizon]
@@ -126,6 +137,9 @@ class Camera:
         image[: self._horizon] = np.minimum(ceiling, 255.0).astype(np.uint8)[:, None]
         image[self._horizon :] = cv2.multiply(floor, floor_shade, scale=1.0 / 255.0)
         cv2.copyTo(wall, is_wall, image)
+        if self.exposure != 1.0 or self.contrast != 1.0:
+            gain = self.exposure * self.contrast
+            image = cv2.addWeighted(image, gain, image, 0.0, 128.0 * (1.0 - self.contrast))
 
         if rng is not None:
             blur = round(self.motion_blur * self.width / 324.0)

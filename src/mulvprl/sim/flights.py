@@ -12,6 +12,7 @@ from mulvprl.sim.expert import ExpertPilot
 from mulvprl.sim.world import World
 
 COLLISION_THRESHOLD = 1.0  # metres ahead within the body's width
+FREE_VIEW_AHEAD = 3.0  # metres free ahead, at least, where a free-view flight starts
 
 
 @dataclass(frozen=True)
@@ -52,6 +53,43 @@ def collision_label(
 ) -> int:
     """1 when a wall or obstacle lies nearer than `threshold` straight ahead, else 0."""
     return int(distance_ahead(world, pose.as_array(), half_width) < threshold)
+
+
+@dataclass(frozen=True)
+class CollisionRule:
+    """What makes a frame a collision frame.
+
+    `distance`: what lies ahead is nearer than `threshold_m`. `ttc`: the time to contact,
+    distance ahead / forward speed, is under `ttc_s`, at the frame's own speed, or at `speed_mps`
+    when given (then it is the distance rule with threshold ttc_s · speed_mps). A drone that does
+    not move forward has no time to contact: label 0.
+    """
+
+    kind: str = "distance"
+    threshold_m: float = COLLISION_THRESHOLD
+    ttc_s: float = 2.5
+    speed_mps: float | None = None
+
+    def labels(self, ahead: np.ndarray, speeds: np.ndarray) -> np.ndarray:
+        """(N,) int64 0/1 from the distances ahead (m) and forward speeds (m/s) of N frames."""
+        ahead = np.asarray(ahead, dtype=np.float64)
+        if self.kind == "distance":
+            return (ahead < self.threshold_m).astype(np.int64)
+        speed = np.asarray(speeds, dtype=np.float64) if self.speed_mps is None else self.speed_mps
+        return (ahead < self.ttc_s * speed).astype(np.int64)  # d / v < ttc, v = 0 included
+
+    def meta(self) -> dict:
+        """The rule as meta.json states it (the distance rule as it always has)."""
+        if self.kind == "distance":
+            return {"collision_threshold_m": self.threshold_m}
+        return {"collision_label": "ttc", "ttc_s": self.ttc_s, "flight_speed_mps": self.speed_mps}
+
+    def relabel(self, flight: Flight) -> Flight:
+        """The collision flight with its labels by this rule."""
+        labels = self.labels(flight.distance_ahead, flight.speeds)
+        return Flight(
+            flight.world, flight.task, flight.poses, flight.speeds, labels, flight.distance_ahead
+        )
 
 
 def _flight(world: World, task: str, rows: list, ahead: list | None = None) -> Flight:
@@ -166,3 +204,58 @@ def fly_collision(
         w_cmd = drift + math.radians(rng.normal(0.0, 4.0))
         state = step_dynamics(state, v_cmd, w_cmd, params, rng)
     return _flight(world, "collision", rows, ahead)
+
+
+def _free_view_start(
+    world: World, rng: np.random.Generator, min_ahead: float, margin: float
+) -> Pose | None:
+    """A free pose near the centreline with at least `min_ahead` metres free ahead: half the
+    candidates face along the path (down the corridor), half any way (across a room)."""
+    best, best_ahead = None, -1.0
+    for _ in range(10):
+        s = rng.uniform(0.0, 0.85 * world.length, 64)
+        centre = world.point_at(s)
+        heading = world.heading_at(s)
+        lateral = rng.uniform(-0.6, 0.6, 64) * np.maximum(world.clearance(centre) - margin, 0.0)
+        xy = centre + lateral[:, None] * np.stack([-np.sin(heading), np.cos(heading)], axis=1)
+        yaw = np.where(
+            np.arange(64) % 2 == 0,
+            heading + rng.uniform(-0.4, 0.4, 64),
+            rng.uniform(-math.pi, math.pi, 64),
+        )
+        poses = np.concatenate([xy, yaw[:, None]], axis=1)
+        ahead = np.where(world.clearance(xy) > margin, distance_ahead(world, poses), -1.0)
+        ok = np.flatnonzero(ahead >= min_ahead)
+        if ok.size:
+            return Pose(*map(float, poses[ok[0]]))
+        if ahead.max() > best_ahead:
+            best, best_ahead = Pose(*map(float, poses[int(ahead.argmax())])), float(ahead.max())
+    return best if best_ahead > 0.0 else None
+
+
+def fly_free_view(
+    world: World,
+    rng: np.random.Generator,
+    n_frames: int,
+    *,
+    min_ahead: float = FREE_VIEW_AHEAD,
+    threshold: float = COLLISION_THRESHOLD,
+    params: DynamicsParams = DynamicsParams(),  # noqa: B008 (frozen)
+) -> Flight:
+    """A collision experiment that is not a run at a wall: the perturbed expert flies on along
+    the free space from a pose with `min_ahead` metres free ahead. Its frames show the long free
+    vistas (down corridors, across rooms) that runs at a wall never show, mostly labelled 0;
+    where the flight nears a wall, the label says so (frames nearer than `threshold` are 1)."""
+    start = _free_view_start(world, rng, min_ahead, params.radius + 0.25)
+    if start is None:
+        return _flight(world, "collision", [], [])
+    steer = fly_steering(world, rng, n_frames, start=start, params=params)
+    ahead = distance_ahead(world, steer.poses, params.radius)
+    return Flight(
+        world=world.name,
+        task="collision",
+        poses=steer.poses,
+        speeds=steer.speeds,
+        labels=(ahead < threshold).astype(np.int64),
+        distance_ahead=ahead,
+    )

@@ -92,7 +92,7 @@ class Layout:
         fill(self.free, 255)
         fill(self.solid, 0)
         contours, hierarchy = cv2.findContours(mask, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_NONE)
-        segments, seg_u, strips = [], [], []
+        segments, seg_u, strips, specs = [], [], [], []
         u0 = 0.0
         for contour, h in zip(contours, hierarchy[0], strict=True):
             poly = cv2.approxPolyDP(contour, 1.2, True)[:, 0, :].astype(np.float64)
@@ -104,6 +104,7 @@ class Layout:
             total = float(lengths.sum())
             make = wall_strip if h[3] < 0 else obstacle_strip
             strip = make(rng, total, wall_height)
+            specs.append((total, bool(h[3] >= 0)))
             segments.append(seg)
             seg_u.append(u0 + np.concatenate([[0.0], np.cumsum(lengths)[:-1]]))
             strips.append(strip)
@@ -119,6 +120,7 @@ class Layout:
             floor=floor_texture(rng, lighting),
             lighting=lighting,
             wall_height=wall_height,
+            strips=tuple(specs),
         )
 
 

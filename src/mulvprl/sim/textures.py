@@ -109,3 +109,17 @@ def floor_texture(rng: np.random.Generator, lighting: Lighting, tile_px: int = 1
     img[:, ::tile_px] *= 0.6
     img += rng.normal(0.0, 3.0, img.shape)
     return np.clip(img, 0, 255).astype(np.uint8)
+
+
+def atlas(
+    rng: np.random.Generator, strips: tuple[tuple[float, bool], ...], height_m: float
+) -> np.ndarray:
+    """The texture atlas of `strips` (length in metres, obstacle?), side by side as Layout
+    builds it: the same lengths give the same atlas width, whatever the draws."""
+    return np.concatenate(
+        [
+            (obstacle_strip if obstacle else wall_strip)(rng, length, height_m)
+            for length, obstacle in strips
+        ],
+        axis=1,
+    )

@@ -20,7 +20,8 @@ class World:
 
     `segments` rows are (x0, y0, x1, y1) in metres; segment i is textured by atlas columns starting
     at `seg_u[i]` metres. `centreline` is the free-space path from start to end that the expert
-    follows and that closed-loop flight measures progress along.
+    follows and that closed-loop flight measures progress along. `strips` lists the atlas's
+    strips, (length in metres, True for an obstacle), so the walls can be textured anew.
     """
 
     name: str
@@ -33,6 +34,7 @@ class World:
     lighting: Lighting = field(default_factory=Lighting)
     wall_height: float = 2.6
     end_margin: float = 0.5
+    strips: tuple[tuple[float, bool], ...] = ()
     seg_len: np.ndarray = field(init=False, repr=False)
     seg_dir: np.ndarray = field(init=False, repr=False)
     _cum: np.ndarray = field(init=False, repr=False)

@@ -133,9 +133,10 @@ def named_world(name: str) -> World:
 
 # -- procedural worlds --------------------------------------------------------------------------
 def _random_pieces(
-    rng: np.random.Generator, rooms: bool, branches: bool = True
+    rng: np.random.Generator, rooms: bool, branches: bool = True, width_scale: float = 1.0
 ) -> tuple[list, list, list]:
-    """Pieces (length, turn, width) plus side stubs and rooms keyed by piece index.
+    """Pieces (length, turn, width) plus side stubs and rooms keyed by piece index; widths are
+    1.4–3.0 m × `width_scale`.
 
     Without `branches` the straight pieces that would carry a stub or a room stay plain (and
     draw nothing more), so a route has no junction; with it the draws are the recorder's.
@@ -147,7 +148,7 @@ def _random_pieces(
     room_at: list[tuple[int, float]] = []  # piece, room width
     total, last_sign = 0.0, float(rng.choice([-1.0, 1.0]))
     while total < target:
-        width = float(np.clip(w * rng.uniform(0.85, 1.15), 1.4, 3.0))
+        width = float(np.clip(w * rng.uniform(0.85, 1.15), 1.4, 3.0)) * width_scale
         r = rng.random()
         if r < 0.3 or not pieces:
             pieces.append((float(rng.uniform(3.0, 10.0)), 0.0, width))
@@ -219,12 +220,33 @@ def _direction(part: np.ndarray) -> float:
     return math.atan2(v[1], v[0])
 
 
+def _wall_box(rng: np.random.Generator, layout: Layout, part: np.ndarray, width: float) -> None:
+    """A box against one wall of a straight corridor piece, 0.55 m clear of its middle line."""
+    depth_max = width / 2 - 0.55
+    if depth_max < 0.15 or len(part) < 2:
+        return
+    p = part[int(rng.integers(0, len(part)))]
+    side = float(rng.choice([-1.0, 1.0]))
+    heading = _direction(part)
+    depth = float(rng.uniform(0.15, depth_max))
+    off = width / 2 - depth / 2 + 0.05  # 0.05 m into the wall: one outline, no gap behind it
+    normal = heading + side * _D(90)
+    centre = (float(p[0] + off * math.cos(normal)), float(p[1] + off * math.sin(normal)))
+    layout.box(centre, (float(rng.uniform(0.3, 1.2)), depth + 0.1), heading)
+
+
 def _procedural_corridor(
-    rng: np.random.Generator, name: str, rooms: bool, branches: bool = True
+    rng: np.random.Generator,
+    name: str,
+    rooms: bool,
+    branches: bool = True,
+    width_scale: float = 1.0,
+    clutter: float = 0.0,
+    clutter_rng: np.random.Generator | None = None,
 ) -> World:
     """Random pieces, side stubs and rooms, re-drawn until no two distant parts touch."""
     for _ in range(200):
-        pieces, stubs, room_at = _random_pieces(rng, rooms, branches)
+        pieces, stubs, room_at = _random_pieces(rng, rooms, branches, width_scale)
         path, parts = _pieces_path(pieces)
         starts = np.cumsum([0.0] + [p[0] for p in pieces])
         # footprint samples: (point, arc length of the path they belong to, half-extent)
@@ -268,11 +290,22 @@ def _procedural_corridor(
             hd = _direction(part) + rng.choice([-1.0, 1.0]) * _D(90)
             off = width / 2 - r
             layout.pillar((float(p[0] + off * math.cos(hd)), float(p[1] + off * math.sin(hd))), r)
+    if clutter > 0.0 and clutter_rng is not None:
+        for part, (_, turn, width) in zip(parts, pieces, strict=True):
+            if turn == 0.0 and clutter_rng.random() < clutter:
+                _wall_box(clutter_rng, layout, part, width)
     return layout.build(name, _start(path), path, rng)
 
 
-def _procedural_office(rng: np.random.Generator, name: str) -> World:
-    length, width = float(rng.uniform(5.0, 9.0)), float(rng.uniform(4.0, 7.0))
+def _procedural_office(
+    rng: np.random.Generator,
+    name: str,
+    size_scale: float = 1.0,
+    clutter: float = 0.0,
+    clutter_rng: np.random.Generator | None = None,
+) -> World:
+    length = float(rng.uniform(5.0, 9.0)) * size_scale
+    width = float(rng.uniform(4.0, 7.0)) * size_scale
     inset = 0.8
     layout = Layout()
     layout.room((length / 2, width / 2), (length, width))
@@ -290,21 +323,43 @@ def _procedural_office(rng: np.random.Generator, name: str) -> World:
         along = rng.uniform(0.4, length - 0.4)
         side = float(rng.choice([0.15, width - 0.15]))
         layout.box((along, side), (rng.uniform(0.4, 1.2), 0.3))
+    if clutter > 0.0 and clutter_rng is not None:  # more furniture, one chance per wall
+        for wall in range(4):
+            if clutter_rng.random() < clutter:
+                span = length if wall < 2 else width
+                along = float(clutter_rng.uniform(0.4, span - 0.4))
+                size = (float(clutter_rng.uniform(0.4, 1.2)), 0.3)
+                if wall < 2:
+                    layout.box((along, 0.15 if wall == 0 else width - 0.15), size)
+                else:
+                    layout.box((0.15 if wall == 2 else length - 0.15, along), size, _D(90))
     path = _office_path(length, width, inset)
     return layout.build(name, _start(path), path, rng)
 
 
 def generate_world(
-    rng: np.random.Generator, kind: str | None = None, name: str | None = None
+    rng: np.random.Generator,
+    kind: str | None = None,
+    name: str | None = None,
+    *,
+    width_scale: float = 1.0,
+    clutter: float = 0.0,
+    clutter_rng: np.random.Generator | None = None,
 ) -> World:
     """A fresh world: 'corridor' (bends, L-turns, junctions, dead ends), 'rooms' (corridors
     through cluttered rooms), 'office' (one cluttered room), random among these when None, or
-    'route' (the corridor's bends and L-turns without junctions, stubs or rooms: one way on)."""
+    'route' (the corridor's bends and L-turns without junctions, stubs or rooms: one way on).
+
+    Domain randomisation: `width_scale` scales corridor widths (an office's size); `clutter` is
+    the chance that each straight corridor piece (each office wall) gets a box against a wall,
+    drawn from `clutter_rng` so that the rest of the world is drawn as without it."""
     if kind is None:
         kind = str(rng.choice(WORLD_KINDS, p=[0.5, 0.35, 0.15]))
     if kind not in (*WORLD_KINDS, ROUTE):
         raise MulvprlError(f"kind={kind!r}: expected one of {', '.join((*WORLD_KINDS, ROUTE))}")
     name = name or f"{kind}-{int(rng.integers(1 << 32)):08x}"
     if kind == "office":
-        return _procedural_office(rng, name)
-    return _procedural_corridor(rng, name, rooms=kind == "rooms", branches=kind != ROUTE)
+        return _procedural_office(rng, name, width_scale, clutter, clutter_rng)
+    return _procedural_corridor(
+        rng, name, kind == "rooms", kind != ROUTE, width_scale, clutter, clutter_rng
+    )
