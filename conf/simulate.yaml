@@ -1,14 +1,22 @@
 # mulvprl-simulate: record a simulator dataset in the DroNet/HDIN layout (docs/simulator.md).
 #   mulvprl-simulate out=data/sim scale=small seed=0
 out: ???            # the dataset folder to create
-scale: small        # tiny (seconds, for tests) | small (quickstart) | paper (HDIN-sized)
-seed: 0             # same seed -> byte-identical dataset
 width: 324          # any size shows the same scene (the horizontal field of view is fixed)
 height: 244
-image_format: jpg   # jpg | png
 overwrite: false    # replace a non-empty `out`
 progress: true      # rich progress bar
 pictures: false     # also write out/pictures/: a map per world and a contact sheet
+# The recorder's options, as data.simulate has them (conf/data/sim.yaml; docs/simulator.md).
+scale: small        # tiny (seconds, for tests) | small (quickstart) | paper (HDIN-sized)
+seed: 0             # same options -> byte-identical dataset
+image_format: jpg   # jpg | png
+collision_label: distance  # distance: ahead < collision_threshold_m | ttc: ahead / speed < ttc_s
+collision_threshold_m: 1.0
+ttc_s: 2.5
+flight_speed_mps: null     # ttc at this speed; null: at each frame's recorded speed
+free_view_share: 0.0       # collision experiments flown along the free space (mostly label 0)
+randomise: false           # true (every factor), false, or {brightness: 0.3, textures: true, ...}
+apply_to: [training, validation]  # the splits free views and randomisation vary
 
 defaults:
   - _self_

@@ -1,6 +1,6 @@
 """Data layer: the DroNet/HDIN layout reader, frame cache, sequence windows and batch sampling."""
 
-from .datamodule import NavigationDataModule
+from .datamodule import NavigationDataModule, simulator_options
 from .frame_cache import FrameCache, open_frame_cache
 from .layout import Trajectory, read_experiment, read_split
 from .preprocess import Preprocess, data_preprocess
@@ -21,4 +21,5 @@ __all__ = [
     "open_frame_cache",
     "read_experiment",
     "read_split",
+    "simulator_options",
 ]

@@ -12,6 +12,7 @@ from lightning.fabric.utilities.apply_func import move_data_to_device
 from torch.utils.data import DataLoader, DistributedSampler
 
 from mulvprl.errors import DatasetError, MulvprlError
+from mulvprl.sim.options import RecorderOptions
 from mulvprl.tasks import COLL, SPLITS, STEER, TESTING, TRAINING, VALIDATION
 
 from .frame_cache import open_frame_cache
@@ -75,6 +76,9 @@ class NavigationDataModule(L.LightningDataModule):
         self.seed = seed
         self.cache_dir = Path(cache_dir) if cache_dir else Path.home() / ".cache" / "mulvprl"
         self.simulate = dict(simulate) if simulate is not None else None
+        self.recorder_options = (
+            simulator_options(self.simulate, width, height) if self.simulate is not None else None
+        )
         # The windows training uses (training, validation), and the scored frames (testing, and
         # validation when evaluated).
         self.datasets: dict[str, SequenceDataset] = {}
@@ -96,20 +100,14 @@ class NavigationDataModule(L.LightningDataModule):
         return sum(len(t) for split in splits for t in self._split(split)) * height * width
 
     def prepare_data(self) -> None:
-        """Rank 0: generate the simulator dataset if asked and absent, then build frame caches."""
-        if self.simulate is not None and not _is_dataset(self.root):
-            from mulvprl.sim import record_dataset
+        """Rank 0: generate the simulator dataset if asked and absent (refuse one recorded with
+        other options), then build frame caches."""
+        if self.recorder_options is not None:
+            from mulvprl.sim import check_recording, record_dataset
 
-            record_dataset(
-                self.root,
-                scale=self.simulate["scale"],
-                seed=self.simulate["seed"],
-                width=self.preprocess.width,
-                height=self.preprocess.height,
-                image_format=self.simulate.get("image_format", "jpg"),
-                overwrite=False,
-                progress=True,
-            )
+            if not _is_dataset(self.root):
+                record_dataset(self.root, options=self.recorder_options, progress=True)
+            check_recording(self.root, self.recorder_options, where="data.simulate")
         for split in SPLITS:
             self._cache(split)
 
@@ -300,6 +298,16 @@ class NavigationDataModule(L.LightningDataModule):
         epoch = fit_loop.epoch_progress.current.processed
         done = fit_loop.epoch_loop.batch_progress.current.processed if fit_loop.restarting else 0
         return epoch, done
+
+
+def simulator_options(simulate: Mapping, width: int, height: int) -> RecorderOptions:
+    """The recorder's options of `data.simulate` at the frame size `data.width` × `data.height`."""
+    for key in ("width", "height"):
+        if key in simulate:
+            raise MulvprlError(f"data.simulate.{key}: the frame size is data.{key}; remove it")
+    return RecorderOptions.from_mapping(
+        {**simulate, "width": width, "height": height}, where="data.simulate."
+    )
 
 
 def _is_dataset(root: Path) -> bool:

@@ -27,6 +27,8 @@ from pathlib import Path
 
 import pytest
 
+from mulvprl.sim import RecorderOptions
+
 REPO = Path(__file__).resolve().parents[2]
 DOCUMENTS = [REPO / "README.md", *sorted((REPO / "docs").glob("*.md"))]
 BLOCK = re.compile(r"```(\w*)\n(.*?)```", re.S)
@@ -42,7 +44,8 @@ SKIPS = [
         "the paper protocol (hours); tests/app/test_paper.py runs it at a tiny budget",
     ),
 ]
-FOOTAGE = "outputs/datasets/sim/small-s0-64x48/testing/steer001/images"  # debug=quick's frames
+QUICK_DATA = RecorderOptions(width=64, height=48).folder_name  # debug=quick's dataset
+FOOTAGE = f"outputs/datasets/sim/{QUICK_DATA}/testing/steer001/images"
 PLACEHOLDERS = {
     "ckpt=RUN/": f"ckpt={RUN}/",
     "ckpt=CKPT": f"ckpt={RUN}/head/best.ckpt",

@@ -7,6 +7,7 @@ from omegaconf.errors import MissingMandatoryValue
 from shared import compose_config
 
 from mulvprl.datamodules import NavigationDataModule, data_preprocess
+from mulvprl.sim import RecorderOptions
 
 CONF = Path(__file__).resolve().parents[2] / "conf" / "data"
 
@@ -36,10 +37,48 @@ def test_each_dataset_config_instantiates_its_preprocessing(
     assert dm.cache_dir == tmp_path / "c"
 
 
-def test_sim_root_names_scale_seed_and_size(tmp_path: Path) -> None:
+def test_sim_root_names_scale_seed_size_and_the_options_key(tmp_path: Path) -> None:
     cfg = _compose("sim", tmp_path, width=108, height=80, simulate={"scale": "tiny"})
-    assert cfg.data.root == str(tmp_path / "d" / "sim" / "tiny-s0-108x80")
+    key = RecorderOptions(scale="tiny", width=108, height=80).key
+    assert cfg.data.root == str(tmp_path / "d" / "sim" / f"tiny-s0-108x80-{key}")
     assert instantiate(cfg.data).image_size == (80, 108)
+    assert instantiate(cfg.data).recorder_options == RecorderOptions(
+        scale="tiny", width=108, height=80
+    )
+
+
+def test_sim_config_holds_every_recorder_option_at_its_default(tmp_path: Path) -> None:
+    """data.simulate and mulvprl-simulate take the same options; their defaults are today's."""
+    simulate = OmegaConf.to_container(OmegaConf.load(CONF / "sim.yaml").simulate)
+    app = OmegaConf.to_container(OmegaConf.load(CONF.parent / "simulate.yaml"))
+    defaults = RecorderOptions().as_dict()
+    assert set(simulate) == set(defaults) - {"width", "height"}
+    assert (
+        RecorderOptions.from_mapping({**simulate, "width": 324, "height": 244}) == RecorderOptions()
+    )
+    app_options = {
+        k: v
+        for k, v in app.items()
+        if k not in ("out", "overwrite", "progress", "pictures", "defaults", "hydra")
+    }
+    assert RecorderOptions.from_mapping(app_options) == RecorderOptions()
+
+
+@pytest.mark.parametrize(
+    "override",
+    [
+        "data.simulate.free_view_share=0.3",
+        "data.simulate.collision_label=ttc",
+        "data.simulate.randomise=true",
+        "data.simulate.randomise={brightness:0.3}",
+        "data.simulate.apply_to=[training]",
+    ],
+)
+def test_each_lever_from_the_command_line_names_another_dataset(override: str) -> None:
+    default = compose_config("data=sim").data.root
+    root = compose_config("data=sim", override).data.root
+    assert root != default and Path(root).parent == Path(default).parent
+    assert Path(root).name.startswith("small-s0-128x96-")
 
 
 @pytest.mark.parametrize("name", ["hdin", "dronet"])

@@ -11,6 +11,8 @@ from layout_fixtures import COLL_A, STEER_A, STEER_B, frame_id, write_dataset
 import mulvprl.sim
 from mulvprl.datamodules import NavigationDataModule
 from mulvprl.errors import DatasetError, MulvprlError
+from mulvprl.sim import RECORDING_FILE, RecorderOptions
+from mulvprl.sim.options import write_recording
 from mulvprl.tasks import COLL, STEER
 
 
@@ -147,28 +149,41 @@ def test_simulated_dataset_is_recorded_once(
 
     def fake_record(root: Path, **kwargs) -> Path:
         calls.append((root, kwargs))
-        return write_dataset(root)
+        write_dataset(root)
+        write_recording(root, kwargs["options"], {})
+        return root
 
     monkeypatch.setattr(mulvprl.sim, "record_dataset", fake_record, raising=False)
     simulate = {"scale": "tiny", "seed": 3, "image_format": "png"}
     root = tmp_path / "sim" / "tiny-s3"
     _dm(root, tmp_path, simulate=simulate).prepare_data()
     _dm(root, tmp_path, simulate=simulate).prepare_data()
-    assert calls == [
-        (
-            root,
-            dict(
-                scale="tiny",
-                seed=3,
-                width=32,
-                height=24,
-                image_format="png",
-                overwrite=False,
-                progress=True,
-            ),
-        )
-    ]
+    options = RecorderOptions(scale="tiny", seed=3, width=32, height=24, image_format="png")
+    assert calls == [(root, {"options": options, "progress": True})]
     assert (tmp_path / "cache" / "frames").is_dir()
+
+
+def test_a_dataset_recorded_with_other_options_is_refused(tmp_path: Path) -> None:
+    root = tmp_path / "sim" / "tiny"
+    recorded = RecorderOptions(scale="tiny", width=32, height=24, free_view_share=0.5)
+    write_dataset(root)
+    write_recording(root, recorded, {})
+    asked = {"scale": "tiny", "seed": 0, "free_view_share": 0.0}
+    with pytest.raises(MulvprlError, match=rf"{root}: .*free_view_share: recorded 0.5, "):
+        _dm(root, tmp_path, simulate=asked).prepare_data()
+    _dm(root, tmp_path, simulate={**asked, "free_view_share": 0.5}).prepare_data()  # agrees
+    (root / RECORDING_FILE).unlink()  # as recorded before the options: fine for the defaults
+    with pytest.warns(UserWarning, match=r"holds no recording\.json"):
+        _dm(root, tmp_path, simulate=asked).prepare_data()
+    with pytest.raises(MulvprlError, match=rf"{root}: holds no recording\.json"):
+        _dm(root, tmp_path, simulate={**asked, "randomise": True}).prepare_data()
+
+
+def test_bad_simulator_options_are_refused_when_configured(tmp_path: Path) -> None:
+    with pytest.raises(MulvprlError, match=r"data.simulate.free_view_share=2"):
+        _dm(tmp_path, tmp_path, simulate={"scale": "tiny", "free_view_share": 2})
+    with pytest.raises(MulvprlError, match=r"data.simulate.colour: not a recorder option"):
+        _dm(tmp_path, tmp_path, simulate={"scale": "tiny", "colour": 1})
 
 
 class _Recorder(L.LightningModule):

@@ -4,9 +4,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import cv2
 import numpy as np
 import pytest
+from shared import compose_app
 
+from mulvprl.apps import simulate
 from mulvprl.errors import MulvprlError
 from mulvprl.sim import ExpertPilot, Pose, distance_ahead, named_world, record_dataset
 from mulvprl.sim import recorder as recorder_module
@@ -108,6 +111,31 @@ def test_same_seed_same_bytes_other_seed_other_data(dataset, tmp_path):
     assert set(other.values()).isdisjoint(v for k, v in reference.items() if k.endswith(".jpg"))
 
 
+# The tiny png recording at 64x48 of mulvprl before the recorder had options (commit 9e7e74c):
+# every file but recording.json, png frames by their pixels (zlib's bytes may differ).
+BEFORE_THE_OPTIONS = "6c0d03de7aaffefa8034b0ec0cc71c1ad87af3c4b9970f311240f8d612e4c935"
+
+
+def content_digest(root: Path) -> str:
+    h = hashlib.sha256()
+    for p in sorted(root.rglob("*")):
+        if p.is_file() and p.name != "recording.json":
+            h.update(str(p.relative_to(root)).encode())
+            png = p.suffix == ".png"
+            h.update(cv2.imread(str(p), cv2.IMREAD_UNCHANGED).tobytes() if png else p.read_bytes())
+    return h.hexdigest()
+
+
+def test_default_options_record_what_mulvprl_recorded_before_them(tmp_path):
+    summary = _record(tmp_path / "data", image_format="png")
+    assert content_digest(tmp_path / "data") == BEFORE_THE_OPTIONS
+    recording = json.loads((tmp_path / "data" / "recording.json").read_text())
+    assert recording["options"] == summary.options.as_dict()
+    assert recording["key"] == summary.options.key
+    assert recording["splits"]["training"]["collision_frames"] == 27
+    assert "options:" not in summary.table()  # no lever differs from its default
+
+
 def test_refuses_a_non_empty_folder_unless_told(dataset, tmp_path):
     out = tmp_path / "data"
     out.mkdir()
@@ -149,8 +177,23 @@ def test_the_cli_records_and_refuses_to_overwrite(tmp_path):
     done = subprocess.run(cmd, capture_output=True, text=True, cwd=tmp_path, check=False)
     assert done.returncode == 0, done.stderr
     assert "| testing |" in done.stdout
-    assert sorted(p.name for p in out.iterdir()) == sorted(SPLITS)
+    assert sorted(p.name for p in out.iterdir()) == sorted([*SPLITS, "recording.json"])
     assert sorted(p.name for p in tmp_path.iterdir()) == ["cli"]  # no Hydra run folder
     again = subprocess.run(cmd, capture_output=True, text=True, cwd=tmp_path, check=False)
     assert again.returncode == 1
     assert again.stderr.strip().count("\n") == 0 and "not empty" in again.stderr
+
+
+def test_the_cli_takes_the_recorder_options(tmp_path, capsys):
+    out = tmp_path / "cli"
+    overrides = [f"out={out}", "scale=tiny", "width=32", "height=24", "progress=false"]
+    levers = ["free_view_share=0.5", "collision_label=ttc", "randomise={brightness:0.2}"]
+    simulate.main.__wrapped__(compose_app("simulate", *overrides, *levers))
+    options = json.loads((out / "recording.json").read_text())["options"]
+    assert (options["free_view_share"], options["collision_label"]) == (0.5, "ttc")
+    assert options["randomise"]["brightness"] == 0.2 and options["randomise"]["contrast"] == 0.0
+    table = capsys.readouterr().out
+    assert "options: collision_label=ttc free_view_share=0.5 randomise.brightness=0.2" in table
+    with pytest.raises(SystemExit):
+        simulate.main.__wrapped__(compose_app("simulate", *overrides, "free_view_share=3"))
+    assert "free_view_share=3: expected a number in [0.0, 1.0]" in capsys.readouterr().err

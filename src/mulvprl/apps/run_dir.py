@@ -20,7 +20,7 @@ import torch
 from omegaconf import OmegaConf
 
 from mulvprl.compare.runs import system_name
-from mulvprl.datamodules import data_preprocess
+from mulvprl.datamodules import data_preprocess, simulator_options
 from mulvprl.errors import MulvprlError
 from mulvprl.precision import auto_precision
 
@@ -53,6 +53,21 @@ def sqlite_url(path: str) -> str:
     return f"sqlite:///{file}"
 
 
+def sim_dataset(simulate: Any, width: int, height: int) -> str:
+    """The simulator dataset's folder name for `data.simulate` at width × height: readable, with a
+    hash of every recorder option (`small-s0-128x96-1a2b3c4d`)."""
+    if simulate is None:
+        raise MulvprlError(
+            "data.root: data.simulate is null, so no simulator dataset; set data.root"
+        )
+    values = (
+        OmegaConf.to_container(simulate, resolve=True)
+        if OmegaConf.is_config(simulate)
+        else simulate
+    )
+    return simulator_options(values, int(width), int(height)).folder_name
+
+
 def register_resolvers() -> None:
     if not OmegaConf.has_resolver("system_name"):
         OmegaConf.register_new_resolver("system_name", system_name)
@@ -69,6 +84,8 @@ def register_resolvers() -> None:
         )
     if not OmegaConf.has_resolver("sqlite_url"):
         OmegaConf.register_new_resolver("sqlite_url", sqlite_url)
+    if not OmegaConf.has_resolver("sim_dataset"):
+        OmegaConf.register_new_resolver("sim_dataset", sim_dataset)
     if not OmegaConf.has_resolver("auto_precision"):
         OmegaConf.register_new_resolver("auto_precision", auto_precision)
 

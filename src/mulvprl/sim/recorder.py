@@ -7,7 +7,7 @@ import shutil
 import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import cv2
@@ -16,8 +16,10 @@ import numpy as np
 from mulvprl.errors import MulvprlError
 from mulvprl.sim.camera import Camera
 from mulvprl.sim.dynamics import CAMERA_RATE_HZ, Pose
-from mulvprl.sim.flights import COLLISION_THRESHOLD, Flight, fly_collision, fly_steering
+from mulvprl.sim.flights import CollisionRule, Flight, fly_collision, fly_free_view, fly_steering
+from mulvprl.sim.options import Randomise, RecorderOptions, write_recording
 from mulvprl.sim.pictures import contact_sheet, draw_map
+from mulvprl.sim.randomise import BASE_NOISE_STD, vary_view, world_variation
 from mulvprl.sim.world import World
 from mulvprl.sim.worlds import WORLD_KINDS, generate_world, named_world
 from mulvprl.tasks import COLL_FILE, SPLITS, STEER_FILE, TESTING, TRAINING, VALIDATION
@@ -76,6 +78,9 @@ class SplitSummary:
     steering_min: float
     steering_max: float
     steering_nonzero: float  # share of |steering| > 0.05
+    free_view_experiments: int = 0
+    free_view_frames: int = 0
+    free_view_positive: int = 0
 
 
 @dataclass(frozen=True)
@@ -89,45 +94,71 @@ class DatasetSummary:
     height: int
     image_format: str
     splits: dict[str, SplitSummary] = field(default_factory=dict)
+    options: RecorderOptions | None = None
 
     def table(self) -> str:
+        free = any(s.free_view_experiments for s in self.splits.values())
+        changes = self.options.changes() if self.options is not None else {}
         lines = [
             f"Dataset {self.root} (scale={self.scale}, seed={self.seed}, "
             f"{self.width}x{self.height} {self.image_format})",
+            *(["options: " + " ".join(f"{k}={v}" for k, v in changes.items())] if changes else []),
             "",
             "| split | worlds | steer exp / frames | steering range | non-zero "
-            "| coll exp / frames | coll=1 |",
-            "|---|---|---|---|---|---|---|",
+            "| coll exp / frames | coll=1 |"
+            + (" free-view exp / frames | free-view coll=1 |" if free else ""),
+            "|---|---|---|---|---|---|---|" + ("---|---|" if free else ""),
         ]
         for name, s in self.splits.items():
             pos = s.collision_positive / max(1, s.collision_frames)
-            lines.append(
+            row = (
                 f"| {name} | {len(s.worlds)} | {s.steering_experiments} / {s.steering_frames} | "
                 f"[{s.steering_min:+.2f}, {s.steering_max:+.2f}] | {s.steering_nonzero:.0%} | "
                 f"{s.collision_experiments} / {s.collision_frames} | {pos:.0%} |"
             )
+            if free:
+                fpos = s.free_view_positive / max(1, s.free_view_frames)
+                row += f" {s.free_view_experiments} / {s.free_view_frames} | {fpos:.0%} |"
+            lines.append(row)
         return "\n".join(lines)
 
 
 def _split_streams(seed: int) -> dict[str, list[np.random.SeedSequence]]:
-    """Per split the random streams (worlds, steering, collision, clock) of a dataset's seed."""
-    return {
-        split: split_seq.spawn(4)
-        for split, split_seq in zip(SPLITS, np.random.SeedSequence(seed).spawn(3), strict=True)
-    }
+    """Per split the random streams of a dataset's seed: worlds, steering, collision, clock, and
+    the levers' (per-world randomisation, per-experiment randomisation, free views). The first
+    four are those of every recording; the levers draw from a fifth child of the split, so with
+    every lever off the data are those of before the levers."""
+    streams = {}
+    for split, split_seq in zip(SPLITS, np.random.SeedSequence(seed).spawn(3), strict=True):
+        *base, lever_seq = split_seq.spawn(5)
+        streams[split] = [*base, *lever_seq.spawn(3)]
+    return streams
 
 
-def _split_worlds(split: str, plan: SplitPlan, seq: np.random.SeedSequence) -> tuple[list, list]:
-    """(steering worlds, collision worlds): named ones for testing, fresh ones otherwise."""
+def _split_worlds(
+    split: str,
+    plan: SplitPlan,
+    seq: np.random.SeedSequence,
+    randomise: Randomise,
+    vary_seq: np.random.SeedSequence,
+) -> tuple[list, list]:
+    """(steering worlds, collision worlds): named ones for testing, fresh ones otherwise; the
+    per-world factors of `randomise` draw from `vary_seq`, one child per world."""
     if split == TESTING:
         return [named_world(n) for n in TEST_STEERING_WORLDS], [
             named_world(n) for n in TEST_COLLISION_WORLDS
         ]
     worlds = []
-    for i, child in enumerate(seq.spawn(plan.n_worlds)):
+    for i, (child, vary) in enumerate(
+        zip(seq.spawn(plan.n_worlds), vary_seq.spawn(plan.n_worlds), strict=True)
+    ):
         rng = np.random.default_rng(child)
         kind = str(rng.choice(WORLD_KINDS, p=[0.5, 0.35, 0.15]))
-        worlds.append(generate_world(rng, kind, name=f"{split}{i:02d}-{kind}"))
+        extra: dict = {}
+        if randomise.per_world:
+            scale, clutter_rng = world_variation(np.random.default_rng(vary), randomise)
+            extra = {"width_scale": scale, "clutter": randomise.clutter, "clutter_rng": clutter_rng}
+        worlds.append(generate_world(rng, kind, name=f"{split}{i:02d}-{kind}", **extra))
     return worlds, worlds
 
 
@@ -136,16 +167,24 @@ def _check_scale(scale: str) -> None:
         raise MulvprlError(f"scale={scale!r}: expected one of {', '.join(SCALES)}")
 
 
-def dataset_worlds(scale: str, seed: int) -> dict[str, tuple[World, ...]]:
-    """Per split the worlds `record_dataset(scale=scale, seed=seed)` flies, without recording.
+def dataset_worlds(
+    scale: str, seed: int, options: RecorderOptions | None = None
+) -> dict[str, tuple[World, ...]]:
+    """Per split the worlds `record_dataset(scale=scale, seed=seed)` flies, without recording;
+    with `options`, those of `record_dataset(options=options)` (its scale and seed, and widths
+    and clutter of `options.randomise` in the splits of `options.apply_to`).
 
     The same streams as the recording draw them, so held-out worlds can be checked against
     every dataset a seed can produce (`mulvprl.sim.suite.dataset_fingerprints`).
     """
-    _check_scale(scale)
+    if options is None:
+        _check_scale(scale)
+        options = RecorderOptions(scale=scale, seed=seed)
     worlds = {}
-    for split, streams in _split_streams(seed).items():
-        steer, coll = _split_worlds(split, SCALES[scale][split], streams[0])
+    for split, streams in _split_streams(options.seed).items():
+        randomise = options.randomise if split in options.apply_to else Randomise()
+        plan = SCALES[options.scale][split]
+        steer, coll = _split_worlds(split, plan, streams[0], randomise, streams[4])
         worlds[split] = tuple({id(w): w for w in steer + coll}.values())
     return worlds
 
@@ -163,7 +202,13 @@ def _encode(image: np.ndarray, image_format: str) -> bytes:
 
 
 def _write_experiment(
-    folder: Path, flight: Flight, frames: list[np.ndarray], t0: int, meta: dict, image_format: str
+    folder: Path,
+    flight: Flight,
+    frames: list[np.ndarray],
+    t0: int,
+    meta: dict,
+    image_format: str,
+    rule: CollisionRule = CollisionRule(),  # noqa: B008 (frozen)
 ) -> None:
     images = folder / "images"
     images.mkdir(parents=True)
@@ -190,7 +235,7 @@ def _write_experiment(
     }
     if flight.distance_ahead is not None:
         meta["distance_ahead"] = np.round(flight.distance_ahead, 6).tolist()
-        meta["collision_threshold_m"] = COLLISION_THRESHOLD
+        meta.update(rule.meta())
     (folder / "meta.json").write_text(json.dumps(meta, indent=1, sort_keys=True) + "\n")
 
 
@@ -240,13 +285,20 @@ class _Progress:
 
 
 def _fly(
-    task: str, world: World, rng: np.random.Generator, plan: SplitPlan, left: int
+    task: str,
+    world: World,
+    rng: np.random.Generator,
+    plan: SplitPlan,
+    left: int,
+    free_view: bool = False,
 ) -> tuple[int, Flight]:
     """One flight of `task` of at most `left` frames: (frames asked for, the flight)."""
     if task == "steering":
         n = min(int(rng.integers(plan.steer_len[0], plan.steer_len[1] + 1)), left)
         return n, fly_steering(world, rng, n)
     n = min(plan.coll_len, left)
+    if free_view:
+        return n, fly_free_view(world, rng, n)
     start = OPEN_START if rng.random() < plan.open_share else plan.coll_start
     return n, fly_collision(world, rng, n, start_range=start)
 
@@ -257,18 +309,23 @@ def _record_split(
     plan: SplitPlan,
     streams: list[np.random.SeedSequence],
     camera: Camera,
-    image_format: str,
-    seed: int,
+    options: RecorderOptions,
     bar: _Progress,
     gallery: list,
     paths: dict,
 ) -> SplitSummary:
-    world_seq, steer_seq, coll_seq, time_seq = streams
-    steer_worlds, coll_worlds = _split_worlds(split, plan, world_seq)
+    world_seq, steer_seq, coll_seq, time_seq, world_lever_seq, view_seq, free_seq = streams
+    varied = split in options.apply_to
+    randomise = options.randomise if varied else Randomise()
+    free_share = options.free_view_share if varied else 0.0
+    view_rng, free_rng = np.random.default_rng(view_seq), np.random.default_rng(free_seq)
+    rule = _rule(options)
+    steer_worlds, coll_worlds = _split_worlds(split, plan, world_seq, randomise, world_lever_seq)
     clock = np.random.default_rng(time_seq)
     t0 = FIRST_TIMESTAMP_NS + int(clock.integers(0, 10**16))
     counts = {"steering": [0, 0], "collision": [0, 0]}
     labels: dict[str, list] = {"steering": [], "collision": []}
+    free = [0, 0, 0]  # free-view experiments, frames, positives
     for task, worlds, budget, task_seq in (
         ("steering", steer_worlds, plan.steer_frames, steer_seq),
         ("collision", coll_worlds, plan.coll_frames, coll_seq),
@@ -280,19 +337,27 @@ def _record_split(
             if attempts > 50 + 4 * budget:
                 raise MulvprlError(f"world {worlds[0].name!r}: flights keep ending empty ({task})")
             world: World = worlds[attempts % len(worlds)]
-            n, flight = _fly(task, world, rng, plan, budget - done)
+            free_view = task == "collision" and free_share > 0.0 and free_rng.random() < free_share
+            n, flight = _fly(task, world, rng, plan, budget - done, free_view)
             if len(flight) < min(5, n):
                 continue
-            frames = [camera.render(world, Pose(*map(float, p)), rng) for p in flight.poses]
+            meta: dict = {"seed": options.seed, "split": split}
+            if task == "collision":
+                flight = rule.relabel(flight)
+            if free_view:
+                meta["flight"] = "free_view"
+                free = [free[0] + 1, free[1] + len(flight), free[2] + int(flight.labels.sum())]
+            seen, eye = world, camera
+            if randomise.per_experiment:
+                seen, eye, meta["randomised"] = vary_view(world, camera, view_rng, randomise)
+            frames = [eye.render(seen, Pose(*map(float, p)), rng) for p in flight.poses]
             counts[task][0] += 1
             folder = (
                 root
                 / split
                 / f"{'steer' if task == 'steering' else 'collision'}{counts[task][0]:03d}"
             )
-            _write_experiment(
-                folder, flight, frames, t0, {"seed": seed, "split": split}, image_format
-            )
+            _write_experiment(folder, flight, frames, t0, meta, options.image_format, rule)
             t0 += FRAME_NS * len(flight) + int(clock.integers(5, 60)) * 10**9
             done += len(flight)
             labels[task].append(flight.labels)
@@ -320,6 +385,18 @@ def _record_split(
         steering_min=float(steer.min()),
         steering_max=float(steer.max()),
         steering_nonzero=float(np.mean(np.abs(steer) > 0.05)),
+        free_view_experiments=free[0],
+        free_view_frames=free[1],
+        free_view_positive=free[2],
+    )
+
+
+def _rule(options: RecorderOptions) -> CollisionRule:
+    return CollisionRule(
+        kind=options.collision_label,
+        threshold_m=options.collision_threshold_m,
+        ttc_s=options.ttc_s,
+        speed_mps=options.flight_speed_mps,
     )
 
 
@@ -342,19 +419,31 @@ def record_dataset(
     overwrite: bool = False,
     progress: bool = True,
     pictures: bool = False,
+    *,
+    options: RecorderOptions | None = None,
 ) -> DatasetSummary:
     """Write OUT/{training,validation,testing}/{steerNNN,collisionNNN}/ for `scale`.
 
-    Same seed → byte-identical files. The data appear at OUT only once complete (written to a
-    temporary sibling folder, then renamed); a non-empty OUT is refused unless `overwrite`.
-    `pictures` adds OUT/pictures/ (a map per world with the flown paths, a contact sheet).
+    Same options → byte-identical files. `options` (collision labels, free-view negatives, domain
+    randomisation: `RecorderOptions`) replaces scale, seed, width, height and image_format when
+    given. OUT/recording.json states the options. The data appear at OUT only once complete
+    (written to a temporary sibling folder, then renamed); a non-empty OUT is refused unless
+    `overwrite`. `pictures` adds OUT/pictures/ (a map per world with the flown paths, a contact
+    sheet).
     """
-    _check_scale(scale)
-    if image_format not in ("jpg", "png"):
-        raise MulvprlError(f"image_format={image_format!r}: expected 'jpg' or 'png'")
-    camera = Camera(width=width, height=height, noise_std=2.0)
+    if options is None:
+        options = RecorderOptions.from_mapping(
+            {
+                "scale": scale,
+                "seed": seed,
+                "width": width,
+                "height": height,
+                "image_format": image_format,
+            }
+        )
+    camera = Camera(width=options.width, height=options.height, noise_std=BASE_NOISE_STD)
     out = Path(out)
-    plans = SCALES[scale]
+    plans = SCALES[options.scale]
     total = sum(p.steer_frames + p.coll_frames for p in plans.values())
     summaries: dict[str, SplitSummary] = {}
     gallery: list = []
@@ -362,21 +451,22 @@ def record_dataset(
     with _atomic_folder(out, overwrite) as tmp:
         bar = _Progress(progress, total)
         try:
-            for split, streams in _split_streams(seed).items():
+            for split, streams in _split_streams(options.seed).items():
                 summaries[split] = _record_split(
-                    tmp,
-                    split,
-                    plans[split],
-                    streams,
-                    camera,
-                    image_format,
-                    seed,
-                    bar,
-                    gallery,
-                    paths,
+                    tmp, split, plans[split], streams, camera, options, bar, gallery, paths
                 )
         finally:
             bar.close()
+        write_recording(tmp, options, {k: asdict(v) for k, v in summaries.items()})
         if pictures:
             _write_pictures(tmp / "pictures", gallery, paths)
-    return DatasetSummary(out, scale, seed, width, height, image_format, summaries)
+    return DatasetSummary(
+        out,
+        options.scale,
+        options.seed,
+        options.width,
+        options.height,
+        options.image_format,
+        summaries,
+        options,
+    )

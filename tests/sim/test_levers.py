@@ -1,0 +1,228 @@
+"""The recorder's data levers on `tiny`: each changes what it says and nothing else."""
+
+import json
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from mulvprl.sim import (
+    Camera,
+    CollisionRule,
+    Pose,
+    RecorderOptions,
+    distance_ahead,
+    fly_free_view,
+    generate_world,
+    named_world,
+    record_dataset,
+)
+from mulvprl.sim.options import Randomise
+from mulvprl.sim.randomise import vary_view
+
+SPLITS = ("training", "validation", "testing")
+
+
+def _record(out: Path, **levers) -> Path:
+    options = RecorderOptions.from_mapping(
+        {"scale": "tiny", "width": 64, "height": 48, "image_format": "png", **levers}
+    )
+    record_dataset(out, options=options, progress=False)
+    return out
+
+
+@pytest.fixture(scope="module")
+def default(tmp_path_factory) -> Path:
+    return _record(tmp_path_factory.mktemp("levers") / "default")
+
+
+def _experiments(root: Path, split: str, prefix: str = "") -> list[Path]:
+    return sorted(p for p in (root / split).iterdir() if p.is_dir() and p.name.startswith(prefix))
+
+
+def _meta(exp: Path) -> dict:
+    return json.loads((exp / "meta.json").read_text())
+
+
+def _frames(exp: Path) -> np.ndarray:
+    paths = sorted((exp / "images").iterdir(), key=lambda p: int(p.stem))
+    return np.stack([cv2.imread(str(p), cv2.IMREAD_GRAYSCALE) for p in paths])
+
+
+def _files(root: Path, split: str) -> dict[str, bytes]:
+    return {
+        str(p.relative_to(root)): p.read_bytes()
+        for p in sorted((root / split).rglob("*"))
+        if p.is_file()
+    }
+
+
+# -- time-to-contact labels -------------------------------------------------------------------
+@pytest.mark.parametrize(("speed", "ttc"), [(None, 2.0), (0.2, 4.0)])
+def test_ttc_labels_follow_the_rule_on_recorded_distance_and_speed(default, tmp_path, speed, ttc):
+    root = _record(tmp_path / "ttc", collision_label="ttc", ttc_s=ttc, flight_speed_mps=speed)
+    positives = 0
+    for split in SPLITS:
+        assert _files(root, split).keys() == _files(default, split).keys()
+        for exp in _experiments(root, split, "collision"):
+            meta = _meta(exp)
+            ahead, v = np.array(meta["distance_ahead"]), np.array(meta["speed"])
+            rule = ahead < ttc * (v if speed is None else speed)
+            labels = np.loadtxt(exp / "labels.txt", ndmin=1)
+            np.testing.assert_array_equal(labels, rule)
+            assert (meta["collision_label"], meta["ttc_s"], meta["flight_speed_mps"]) == (
+                "ttc",
+                ttc,
+                speed,
+            )
+            assert "collision_threshold_m" not in meta
+            positives += int(labels.sum())
+            # the flights and frames are those of the distance rule: only the labels differ
+            before = default / split / exp.name
+            assert _meta(before)["pose"] == meta["pose"]
+            np.testing.assert_array_equal(_frames(before), _frames(exp))
+        for exp in _experiments(root, split, "steer"):
+            assert (exp / "sync_steering.txt").read_bytes() == (
+                default / split / exp.name / "sync_steering.txt"
+            ).read_bytes()
+    assert positives > 0
+
+
+def test_collision_rule_distance_is_the_threshold_and_a_still_drone_never_collides():
+    ahead, speeds = np.array([0.5, 0.9, 1.1, 0.3]), np.array([0.5, 0.5, 0.5, 0.0])
+    np.testing.assert_array_equal(CollisionRule().labels(ahead, speeds), [1, 1, 0, 1])
+    ttc = CollisionRule("ttc", ttc_s=2.0)
+    np.testing.assert_array_equal(ttc.labels(ahead, speeds), [1, 1, 0, 0])
+    fixed = CollisionRule("ttc", ttc_s=5.0, speed_mps=0.2)  # ≡ the distance rule at 1 m
+    np.testing.assert_array_equal(
+        fixed.labels(ahead, speeds), CollisionRule().labels(ahead, speeds)
+    )
+
+
+# -- free-view negatives ----------------------------------------------------------------------
+def test_free_view_experiments_look_down_free_space_with_correct_labels(default, tmp_path):
+    root = _record(tmp_path / "free", free_view_share=1.0, apply_to=["testing"])
+    for split in ("training", "validation"):  # not in apply_to: as recorded without the lever
+        assert _files(root, split) == _files(default, split)
+    exps = _experiments(root, "testing", "collision")
+    assert exps and all(_meta(e)["flight"] == "free_view" for e in exps)
+    labels, aheads = [], []
+    for exp in exps:
+        meta = _meta(exp)
+        world = named_world(meta["world"])
+        ahead = distance_ahead(world, np.array(meta["pose"]))
+        np.testing.assert_allclose(meta["distance_ahead"], ahead, atol=1e-4)
+        label = np.loadtxt(exp / "labels.txt", ndmin=1)
+        np.testing.assert_array_equal(label, ahead < 1.0)
+        labels.append(label)
+        aheads.append(ahead)
+    assert np.concatenate(labels).mean() < 0.2  # mostly "no collision"
+    assert np.median(np.concatenate(aheads)) > 2.5  # with a long free view ahead
+    summary = json.loads((root / "recording.json").read_text())["splits"]["testing"]
+    assert summary["free_view_experiments"] == len(exps)
+    assert summary["free_view_frames"] == summary["collision_frames"]
+
+
+def test_a_share_of_free_views_mixes_them_with_runs_at_walls(tmp_path):
+    root = _record(tmp_path / "half", free_view_share=0.5, apply_to=list(SPLITS))
+    exps = [e for split in SPLITS for e in _experiments(root, split, "collision")]
+    assert {_meta(e).get("flight", "at_wall") for e in exps} == {"free_view", "at_wall"}
+
+
+def test_free_view_flights_start_far_from_what_lies_ahead():
+    world = named_world("corridor1")
+    for seed in range(5):
+        flight = fly_free_view(world, np.random.default_rng(seed), 40)
+        assert flight.task == "collision" and len(flight) > 5
+        assert flight.distance_ahead[0] >= 3.0
+        np.testing.assert_array_equal(flight.labels, flight.distance_ahead < 1.0)
+
+
+# -- domain randomisation ---------------------------------------------------------------------
+def test_brightness_and_contrast_change_only_the_look(default, tmp_path):
+    root = _record(tmp_path / "look", randomise={"brightness": 0.5, "contrast": 0.4})
+    assert _files(root, "testing") == _files(default, "testing")  # not in apply_to
+    means, default_means = [], []
+    for split in ("training", "validation"):
+        for exp in _experiments(root, split):
+            meta, before = _meta(exp), default / split / exp.name
+            assert meta["pose"] == _meta(before)["pose"]  # the same flights
+            look = meta["randomised"]
+            assert 0.5 <= look["exposure"] <= 1.5 and 0.6 <= look["contrast"] <= 1.4
+            frames, reference = _frames(exp), _frames(before)
+            assert not np.array_equal(frames, reference)
+            means.append(frames.mean())
+            default_means.append(reference.mean())
+            # brighter exposure, brighter frames (before the clip at 255)
+            expected = look["contrast"] * (look["exposure"] * reference.mean() - 128.0) + 128.0
+            assert abs(frames.mean() - np.clip(expected, 0, 255)) < 25.0
+    assert np.std(means) > np.std(default_means) + 5.0
+
+
+def test_randomise_true_is_reproducible_and_varies_every_factor(tmp_path):
+    a = _record(tmp_path / "a", randomise=True, free_view_share=0.3)
+    b = _record(tmp_path / "b", randomise=True, free_view_share=0.3)
+    for split in SPLITS:
+        assert _files(a, split) == _files(b, split)
+    looks = [_meta(e)["randomised"] for e in _experiments(a, "training")]
+    for factor in ("exposure", "contrast", "noise_std", "altitude", "pitch_deg", "motion_blur"):
+        assert len({look[factor] for look in looks}) == len(looks), factor
+    assert all(look["textures"] and look["lighting"] for look in looks)
+
+
+def test_pitch_moves_the_horizon_and_defaults_render_as_before(box):
+    pose = Pose(0.0, 0.0, 0.0)
+    level = Camera(width=64, height=48).render(box, pose)
+    same = Camera(width=64, height=48, pitch_deg=0.0, exposure=1.0, contrast=1.0).render(box, pose)
+    np.testing.assert_array_equal(level, same)
+    # the box world: white walls, black floor and ceiling; nose up shows more floor
+    up = Camera(width=64, height=48, pitch_deg=10.0).render(box, pose)
+    down = Camera(width=64, height=48, pitch_deg=-10.0).render(box, pose)
+
+    def wall_rows(img):
+        rows = np.flatnonzero(img[:, 32] > 100)
+        return rows[0], rows[-1]
+
+    assert wall_rows(up)[0] > wall_rows(level)[0] > wall_rows(down)[0]
+    assert wall_rows(up)[1] > wall_rows(level)[1] > wall_rows(down)[1]
+    dim = Camera(width=64, height=48, exposure=0.5).render(box, pose)
+    assert abs(float(dim[level > 100].mean()) - 0.5 * float(level[level > 100].mean())) < 2.0
+
+
+def test_textures_and_lighting_are_drawn_anew_on_the_same_geometry(box):
+    world = generate_world(np.random.default_rng(3), "rooms")
+    camera = Camera(width=64, height=48, noise_std=2.0)
+    r = Randomise(textures=True, lighting=True)
+    seen, eye, look = vary_view(world, camera, np.random.default_rng(0), r)
+    np.testing.assert_array_equal(seen.segments, world.segments)
+    np.testing.assert_array_equal(seen.seg_u, world.seg_u)
+    assert seen.atlas.shape == world.atlas.shape and not np.array_equal(seen.atlas, world.atlas)
+    assert seen.lighting != world.lighting and look["textures"] and look["lighting"]
+    # no camera factor on: the camera as it was
+    assert (eye.exposure, eye.contrast, eye.pitch_deg, eye.motion_blur) == (1.0, 1.0, 0.0, 0.0)
+    assert (eye.noise_std, eye.altitude) == (camera.noise_std, camera.altitude)
+    # a world built by hand has no strips to texture anew: it keeps its own
+    assert vary_view(box, camera, np.random.default_rng(0), r)[0].atlas is box.atlas
+
+
+@pytest.mark.parametrize("kind", ["corridor", "rooms", "office"])
+def test_width_and_clutter_change_procedural_worlds_only_when_asked(kind):
+    def build(**kw):
+        return generate_world(np.random.default_rng(11), kind, **kw)
+
+    plain, again = build(), build(width_scale=1.0, clutter=0.0)
+    np.testing.assert_array_equal(plain.segments, again.segments)
+    np.testing.assert_array_equal(plain.atlas, again.atlas)
+    wide = build(width_scale=1.3)
+    if kind == "office":  # the room is larger
+        assert np.ptp(wide.segments) > 1.2 * np.ptp(plain.segments)
+    else:  # the corridors are wider
+        s = np.linspace(0.0, min(plain.length, wide.length), 50)
+        wider = np.median(wide.clearance(wide.point_at(s)))
+        assert wider > 1.15 * np.median(plain.clearance(plain.point_at(s)))
+    cluttered = build(clutter=1.0, clutter_rng=np.random.default_rng(0))
+    assert cluttered.segments.shape[0] > plain.segments.shape[0]
+    # the centreline stays clear for the expert: the boxes keep 0.45 m from it
+    path = cluttered.point_at(np.linspace(0.0, cluttered.length, 200))
+    assert cluttered.clearance(path).min() >= min(0.45, plain.clearance(path).min()) - 1e-9
