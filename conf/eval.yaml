@@ -18,6 +18,10 @@ device: auto  # auto: cuda when available, else cpu
 precision: null  # null: the run's trainer.precision (what its own test used)
 epsilons: [0.05, 0.1, 0.2]  # acc_ε = mean(|ŷ − y| < ε)
 pictures: true
+# true: also fit the collision head's temperature on the validation split (p_coll =
+# sigmoid(logit/T)) and write <ckpt stem>.calibration.json beside the checkpoint, where mulvprl-fly
+# calibration=auto finds it; metrics.json gets calibration/* (NLL, ECE, Brier before and after).
+calibrate: false
 maps: [umap, tsne]  # 2-D maps of the representations; [] to skip (needs mulvprl[viz])
 max_points: 3000  # samples per map (a seeded subset)
 max_trajectories: 12  # panels of the steering-over-time picture

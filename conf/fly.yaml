@@ -13,6 +13,8 @@ defaults:
 policy: model       # model (needs ckpt) | expert (upper bound) | straight (lower bound)
 ckpt: null          # a .ckpt written by mulvprl-train
 coll_ckpt: null     # collision policy for systems without a collision head (as the paper flew them)
+calibration: auto   # p_coll = sigmoid(logit/T): auto (T of <ckpt stem>.calibration.json beside the
+                    # checkpoint that sets the speed, if any) | none (T = 1) | PATH of such a file
 world: corridor1    # corridor1 | corridor2 | deadend | office
 seed: 0             # sensor and process noise; same seed -> same flight
 suite: null         # heldout | heldout_small: every world of the suite (world= and seed= unused)

@@ -66,6 +66,13 @@ dagger:
   time_limit_s: 60.0
   trap_time_s: 10.0
   min_frames: 10
+# After the final stage's test, fit the collision head's temperature (p_coll = sigmoid(logit/T)) on
+# the validation split's collision frames with the final best checkpoint and write
+# <final stage>/best.calibration.json beside it (T; NLL, ECE, Brier before and after, on validation
+# and on the held-out test split), where mulvprl-fly calibration=auto finds it; metrics.json gets
+# calibration/*. A system without a collision head skips it. An existing checkpoint:
+# mulvprl-eval ckpt=... calibrate=true.
+calibrate_coll: false
 # Host memory on CPU (mulvprl.memory): before each stage the peak of a training step is estimated;
 # above budget_gb (or the memory available) the encoders recompute their activations in the
 # backward pass instead of keeping them (checkpointing: auto | always | never), and a step that

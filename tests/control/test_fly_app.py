@@ -47,6 +47,9 @@ def test_trained_policy_flies_and_writes_its_files(tiny_ckpt: Path, tmp_path: Pa
     controller = flight["controller"]
     assert controller["stop_threshold"] is None and controller["dt_s"] == 0.1
     assert controller["alpha"] == 0.2 and controller["alpha_step"] == pytest.approx(0.1055728)
+    # calibration=auto and no calibration file beside the checkpoint: the head as trained
+    assert flight["calibration"]["applied"] is False
+    assert flight["calibration"]["temperature"] == 1.0
     assert flight["outcome"] in ("timeout", "collision", "trapped")
     assert len(flight["per_step"]["coll_prob"]) == flight["steps"] <= 30
     assert all(0.0 <= p <= 1.0 for p in flight["per_step"]["coll_prob"])

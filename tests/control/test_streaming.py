@@ -215,3 +215,32 @@ def test_a_trained_model_and_a_collision_model_fly_as_one_batched_policy() -> No
         got = loaded.policy.step([frame, frame])
         assert got[0].steer == pytest.approx(got[1].steer, abs=1e-6)
         assert got[0].coll_prob == pytest.approx(alone(frame).coll_prob, abs=1e-5)
+
+
+@pytest.mark.parametrize("temperature", [0.5, 1.0, 2.5])
+def test_the_collision_temperature_scales_the_logit(temperature: float) -> None:
+    """p_coll = sigmoid(logit / T), the calibration of mulvprl.evaluation.calibration."""
+    raw = StreamingPolicy(mulvprl_stage(), SIZE)
+    scaled = StreamingPolicy(mulvprl_stage(), SIZE, coll_temperature=temperature)
+    for frame in frames(5):  # both see the same frames, so the same windows
+        out = raw.outputs([frame])
+        got = scaled(frame)
+        expected = float(torch.sigmoid(out["coll"][0] / temperature))
+        assert got.coll_prob == pytest.approx(expected, rel=1e-6)
+        assert got.steer == float(out["steer"][0])
+    for bad in (0.0, -1.0, float("inf"), float("nan")):
+        with pytest.raises(MulvprlError, match="coll_temperature"):
+            StreamingPolicy(mulvprl_stage(), SIZE, coll_temperature=bad)
+
+
+def test_the_temperature_applies_to_the_collision_head_that_sets_the_speed() -> None:
+    data = {"width": SIZE[1], "height": SIZE[0], "crop": None, "history": 3, "step": 2}
+    steer_only = TrainedModel(mulvprl_stage(tasks=("steer",)), data, "probe", "ckpt=a.ckpt")
+    coll = TrainedModel(mulvprl_stage(), data, "mulvprl", "coll_ckpt=b.ckpt")
+    combined = flying_policy(steer_only, coll, coll_temperature=2.0)
+    assert combined.coll_temperature == 2.0
+    assert combined.policy.coll_policy.coll_temperature == 2.0
+    assert combined.policy.steer_policy.coll_temperature == 1.0
+    own = flying_policy(coll, coll_temperature=3.0)
+    assert own.policy.coll_temperature == 3.0
+    assert policy_from_trained(coll.module, data).coll_temperature == 1.0

@@ -3,8 +3,10 @@ the flying policy of one (for mulvprl-fly and mulvprl-video)."""
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import lightning.pytorch as pl
 import torch
@@ -12,7 +14,10 @@ from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
 from mulvprl.control.policies import LoadedPolicy, TrainedModel, flying_policy
-from mulvprl.errors import CheckpointError
+from mulvprl.errors import CheckpointError, MulvprlError
+from mulvprl.evaluation.calibration import calibration_path, read_calibration
+
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -67,15 +72,49 @@ def trained_model(trained: TrainedSystem, key: str) -> TrainedModel:
     return TrainedModel(trained.module, trained.config.data, system, f"{key}={trained.path}")
 
 
+def coll_calibration(calibration: str | None, ckpt: str | Path) -> dict[str, Any]:
+    """The collision head's temperature for flying `ckpt`, and where it came from (JSON-ready).
+
+    `none` (or None): T = 1, the head as trained. `auto`: the calibration file beside the
+    checkpoint (`<stage>/best.calibration.json` for best.ckpt) when there is one of these
+    weights; one fitted for other weights (the stage trained again) is ignored, with a warning.
+    Any other value is the path of a calibration file, which must be of these weights.
+    """
+    if calibration in (None, "none"):
+        return {"mode": "none", "file": None, "temperature": 1.0, "applied": False}
+    if calibration == "auto":
+        path = calibration_path(ckpt)
+        info: dict[str, Any] = {"mode": "auto", "file": str(path), "temperature": 1.0}
+        if not path.is_file():
+            return {**info, "file": None, "applied": False, "note": "no calibration file"}
+        try:
+            record = read_calibration(path, ckpt)
+        except MulvprlError as error:
+            log.warning("%s; flying the collision head uncalibrated (T = 1)", error)
+            return {**info, "applied": False, "note": str(error)}
+    else:
+        path = Path(str(calibration))
+        record = read_calibration(path, ckpt)
+        info = {"mode": "file", "file": str(path)}
+    temperature = float(record["temperature"])
+    log.info("p_coll calibrated with T = %.4g from %s", temperature, path)
+    return {**info, "temperature": temperature, "applied": True}
+
+
 def load_policy(
     ckpt: str | Path,
     coll_ckpt: str | Path | None = None,
     warmup: str = "zeros",
     streaming: bool = True,
     streams: int = 1,
+    calibration: str | None = "none",
 ) -> LoadedPolicy:
     """The streaming policy of a checkpoint on `streams` cameras; a system without a collision
-    head needs coll_ckpt."""
+    head needs coll_ckpt. `calibration` (none | auto | PATH, `coll_calibration`) scales the
+    logit of the collision head that sets the speed: coll_ckpt's when given."""
     model = trained_model(load_trained(ckpt), "ckpt")
     coll = trained_model(load_trained(coll_ckpt), "coll_ckpt") if coll_ckpt else None
-    return flying_policy(model, coll, warmup, streaming, streams)
+    info = coll_calibration(calibration, coll_ckpt or ckpt)
+    loaded = flying_policy(model, coll, warmup, streaming, streams, info["temperature"])
+    loaded.calibration = info
+    return loaded

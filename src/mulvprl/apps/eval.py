@@ -19,7 +19,7 @@ from lightning.pytorch.loggers import TensorBoardLogger, WandbLogger
 from matplotlib.image import imread
 from omegaconf import DictConfig, OmegaConf, open_dict
 
-from mulvprl.apps.checkpoints import load_trained
+from mulvprl.apps.checkpoints import TrainedSystem, load_trained
 from mulvprl.apps.cli import hydra_app
 from mulvprl.apps.loggers import LogJob, build_loggers, finish_loggers
 from mulvprl.apps.run_dir import METRICS_FILE, register_resolvers, write_json_atomic
@@ -35,7 +35,9 @@ from mulvprl.evaluation import (
     steering_histogram,
     write_predictions_csv,
 )
+from mulvprl.evaluation.calibration import calibrate, calibration_metrics, write_calibration
 from mulvprl.models import count_parameters, trainable_parameters
+from mulvprl.tasks import TESTING, VALIDATION
 
 PREDICTIONS_FILE = "predictions.csv"
 PICTURES = (
@@ -117,6 +119,8 @@ def run_eval(cfg: DictConfig) -> dict[str, Any]:
         "params/trainable": trainable_parameters(trained.module),
         **metrics_record(evaluation, epsilons),
     }
+    if cfg.get("calibrate", False):
+        metrics.update(calibrate_checkpoint(trained, datamodule, device, precision))
     write_json_atomic(out_dir / METRICS_FILE, metrics)
     write_predictions_csv(evaluation.predictions, out_dir / PREDICTIONS_FILE)
     pictures = draw_pictures(cfg, evaluation, out_dir, run_info) if cfg.pictures else {}
@@ -124,6 +128,28 @@ def run_eval(cfg: DictConfig) -> dict[str, Any]:
         log_results(cfg, metrics, pictures, out_dir, run_info, run_config)
     print(f"mulvprl-eval: {cfg.split} of {run_info['data']} -> {out_dir}")
     return metrics
+
+
+def calibrate_checkpoint(
+    trained: TrainedSystem, datamodule: Any, device: str, precision: str | int
+) -> dict[str, Any]:
+    """Fit p_coll's temperature on the validation split, write it beside the checkpoint (where a
+    flight finds it); metrics.json's calibration/* numbers (the test split's held out)."""
+    result = calibrate(trained.module, datamodule, device, precision, VALIDATION, (TESTING,))
+    if result is None:
+        raise MulvprlError(
+            f"calibrate=true: {trained.path} has no collision head (calibrate the coll_ckpt "
+            "system whose collision head sets the speed)"
+        )
+    about = {"system": trained.config.get("system"), "data": datamodule.name}
+    path = write_calibration(trained.path, result, **about)
+    numbers = calibration_metrics(result)
+    print(
+        f"mulvprl-eval: p_coll temperature {result['temperature']:.4g} (validation ECE "
+        f"{numbers['calibration/validation_ece_before']:.4f} -> "
+        f"{numbers['calibration/validation_ece_after']:.4f}) -> {path}"
+    )
+    return {**numbers, "calibration_file": str(path)}
 
 
 def clear_outputs(out_dir: Path) -> None:

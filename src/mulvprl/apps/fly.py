@@ -123,6 +123,7 @@ class FlyingPilot:
     streaming: bool
     window: Window | None = None  # the observed window of a trained policy (references: none)
     coll_window: Window | None = None
+    calibration: dict[str, Any] | None = None  # the collision head's temperature and its source
 
 
 def build_pilot(cfg: DictConfig, world_name: str) -> FlyingPilot:
@@ -137,7 +138,8 @@ def build_pilot(cfg: DictConfig, world_name: str) -> FlyingPilot:
         return FlyingPilot(StraightReference(), "straight", reference_size, False)
     if not cfg.ckpt:
         raise MulvprlError("ckpt: required with policy=model (or use policy=expert|straight)")
-    loaded = load_policy(cfg.ckpt, cfg.coll_ckpt, cfg.warmup, cfg.streaming)
+    calibration = cfg.get("calibration", "auto")
+    loaded = load_policy(cfg.ckpt, cfg.coll_ckpt, cfg.warmup, cfg.streaming, 1, calibration)
     return FlyingPilot(
         PolicyPilot(loaded.policy),
         loaded.system,
@@ -145,6 +147,7 @@ def build_pilot(cfg: DictConfig, world_name: str) -> FlyingPilot:
         loaded.streaming,
         loaded.window,
         loaded.coll_window,
+        loaded.calibration,
     )
 
 
@@ -199,6 +202,8 @@ def run_flight(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
         ),
         "ckpt": cfg.ckpt,
         "coll_ckpt": cfg.coll_ckpt,
+        # p_coll = sigmoid(logit / temperature); applied: a calibration file's T was used
+        "calibration": flying.calibration,
     }
     write_json_atomic(run_dir / "flight.json", flight)
     cv2.imwrite(str(run_dir / "flight.png"), draw_flight(world, record))

@@ -51,6 +51,7 @@ from mulvprl.apps.run_dir import (
 from mulvprl.control import flying_policy
 from mulvprl.control.dagger import DaggerFlights, fly_visits
 from mulvprl.errors import MulvprlError, exit_on_user_error
+from mulvprl.evaluation.calibration import calibrate, calibration_metrics, write_calibration
 from mulvprl.lightning_modules import (
     AtomicCheckpointIO,
     BestCheckpoint,
@@ -64,7 +65,7 @@ from mulvprl.models import count_parameters, trainable_parameters
 from mulvprl.sim import Camera, World, named_world
 from mulvprl.sim.dagger import RoundSummary, read_round, recorded_worlds, write_round
 from mulvprl.sim.recorder import dataset_worlds
-from mulvprl.tasks import TRAINING, VALIDATION
+from mulvprl.tasks import TESTING, TRAINING, VALIDATION
 
 log = logging.getLogger(__name__)
 register_resolvers()
@@ -276,9 +277,38 @@ def train(
         **{k: float(v) for k, v in sorted(results.items())},
         **{f"test/{k}": v for k, v in scored_frames(trainer, datamodule).items()},
     }
+    if is_main and cfg.get("calibrate_coll", False):
+        with timer(label + final, "calibrate"):
+            metrics.update(calibrate_final(cfg, best[final], datamodule, trainer))
     if is_main:
         write_json_atomic(metrics_path, metrics)
     return metrics
+
+
+def calibrate_final(
+    cfg: DictConfig, ckpt: str, datamodule: Any, trainer: pl.Trainer
+) -> dict[str, Any]:
+    """Fit p_coll's temperature on the validation split with the final best checkpoint (the
+    weights just tested) and write it beside that checkpoint; metrics.json's calibration/*."""
+    trained = load_trained(ckpt)
+    precision = cfg.trainer.get("precision") or "32-true"
+    device = trainer.strategy.root_device
+    result = calibrate(trained.module, datamodule, device, precision, VALIDATION, (TESTING,))
+    if result is None:
+        log.info("calibrate_coll: %s has no collision head; nothing to calibrate", cfg.system)
+        return {}
+    path = write_calibration(ckpt, result, system=cfg.system, data=cfg.data.name)
+    numbers = calibration_metrics(result)
+    log.info(
+        "p_coll temperature %.4g (validation ECE %.4f -> %.4f, test %.4f -> %.4f) -> %s",
+        result["temperature"],
+        numbers["calibration/validation_ece_before"],
+        numbers["calibration/validation_ece_after"],
+        numbers.get("calibration/testing_ece_before", math.nan),
+        numbers.get("calibration/testing_ece_after", math.nan),
+        path,
+    )
+    return {**numbers, "calibration_file": str(path)}
 
 
 def scored_frames(trainer: pl.Trainer, datamodule: Any) -> dict[str, int | str]:

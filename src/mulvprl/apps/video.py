@@ -1,6 +1,6 @@
 """mulvprl-video: run a trained policy over recorded footage, as it would fly on it.
 
-    mulvprl-video CKPT SOURCE [--out DIR] [--coll-ckpt CKPT] [--fps 10]
+    mulvprl-video CKPT SOURCE [--out DIR] [--coll-ckpt CKPT] [--fps 10] [--calibration auto]
 
 SOURCE is a video file or a folder of images (ordered by the first number in their names).
 Writes DIR/predictions.csv (per frame: steering, collision probability, and the Algorithm-2
@@ -35,6 +35,11 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--coll-ckpt", default=None, help="collision policy for steering-only")
     parser.add_argument("--fps", type=float, default=10.0, help="frame rate of the footage")
     parser.add_argument("--warmup", default="zeros", choices=["zeros", "repeat"])
+    parser.add_argument(
+        "--calibration",
+        default="auto",
+        help="p_coll's temperature: auto (the checkpoint's calibration file, if any), none, PATH",
+    )
     return parser.parse_args(argv)
 
 
@@ -53,7 +58,7 @@ def run(args: argparse.Namespace) -> Path:
     cv2.setNumThreads(1)
     out = args.out or default_out(args.ckpt, args.coll_ckpt, args.source)
     check_writable(out, "--out")
-    loaded = load_policy(str(args.ckpt), args.coll_ckpt, args.warmup)
+    loaded = load_policy(str(args.ckpt), args.coll_ckpt, args.warmup, calibration=args.calibration)
     with VideoWriter(out / "annotated.mp4", fps=args.fps) as annotated:
         # the controller steps once per frame, so its low-pass is matched to the footage's rate
         controller = Controller(dt=1.0 / args.fps)

@@ -55,6 +55,8 @@ class LoadedPolicy:
     streaming: bool
     window: Window | None = None  # the steering policy's
     coll_window: Window | None = None  # the collision policy's, with coll_ckpt
+    coll_temperature: float = 1.0  # p_coll = sigmoid(logit / T) of the policy that sets the speed
+    calibration: dict[str, Any] | None = None  # where T came from (for the flight record)
 
 
 def policy_from_trained(
@@ -63,9 +65,11 @@ def policy_from_trained(
     warmup: str = "zeros",
     streaming: bool = True,
     streams: int = 1,
+    coll_temperature: float = 1.0,
 ) -> StreamingPolicy:
     """The streaming policy of a trained system, from its run config's `data` node (frame size,
-    crop, history, step), so it sees frames exactly as its training data were made."""
+    crop, history, step), so it sees frames exactly as its training data were made;
+    `coll_temperature` calibrates its collision head (sigmoid(logit / T))."""
     preprocess = data_preprocess(data)
     try:
         history, step = int(data["history"]), int(data["step"])
@@ -80,6 +84,7 @@ def policy_from_trained(
         warmup=warmup,
         streaming=streaming,
         streams=streams,
+        coll_temperature=coll_temperature,
     )
 
 
@@ -89,10 +94,13 @@ def flying_policy(
     warmup: str = "zeros",
     streaming: bool = True,
     streams: int = 1,
+    coll_temperature: float = 1.0,
 ) -> LoadedPolicy:
     """The policy that flies `model` on `streams` cameras; a system without a collision head needs
-    `coll`, whose collision head then decides the speed."""
-    policy = policy_from_trained(model.module, model.data, warmup, streaming, streams)
+    `coll`, whose collision head then decides the speed. `coll_temperature` calibrates the
+    collision head that decides it (`coll`'s when given)."""
+    own_t = 1.0 if coll is not None else coll_temperature
+    policy = policy_from_trained(model.module, model.data, warmup, streaming, streams, own_t)
     if not policy.has_steer:
         raise MulvprlError(
             f"{model.source}: system {model.system!r} has no steering head; fly a system that "
@@ -101,7 +109,9 @@ def flying_policy(
     combined: StreamingPolicy | CombinedPolicy = policy
     system = model.system
     if coll is not None:
-        coll_policy = policy_from_trained(coll.module, coll.data, warmup, streaming, streams)
+        coll_policy = policy_from_trained(
+            coll.module, coll.data, warmup, streaming, streams, coll_temperature
+        )
         if not coll_policy.has_coll:
             raise MulvprlError(f"{coll.source}: this system has no collision head")
         combined = CombinedPolicy(policy, coll_policy)
@@ -114,4 +124,6 @@ def flying_policy(
     size = (int(model.data["width"]), int(model.data["height"]))
     window = Window(policy.history, policy.step_size)
     coll_window = None if coll is None else Window(coll_policy.history, coll_policy.step_size)
-    return LoadedPolicy(combined, system, size, policy.streaming, window, coll_window)
+    return LoadedPolicy(
+        combined, system, size, policy.streaming, window, coll_window, coll_temperature
+    )

@@ -13,6 +13,7 @@ single-camera `Policy` of flights, videos and drones.
 from __future__ import annotations
 
 import logging
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Protocol
@@ -99,6 +100,8 @@ class StreamingPolicy:
     `warmup` fills a stream's window before k·n + 1 of its frames arrived: "zeros" (black frames,
     as the authors' flight script) or "repeat" (its first frame, the data's `start=pad` rule).
     `streaming=False` forces re-encoding the window, the reference the streaming path must equal.
+    `coll_temperature` T: p_coll = sigmoid(logit / T), the collision head's calibration
+    (`mulvprl.evaluation.calibration`); 1 is the head as trained.
     """
 
     def __init__(
@@ -112,7 +115,10 @@ class StreamingPolicy:
         streaming: bool = True,
         check_tolerance: float = 1e-4,
         streams: int = 1,
+        coll_temperature: float = 1.0,
     ) -> None:
+        if not (math.isfinite(coll_temperature) and coll_temperature > 0.0):
+            raise MulvprlError(f"coll_temperature={coll_temperature}: expected a finite T > 0")
         if history < 0 or step < 1:
             raise MulvprlError(f"history={history}, step={step}: expected history >= 0, step >= 1")
         if warmup not in WARMUPS:
@@ -124,6 +130,7 @@ class StreamingPolicy:
         self.history, self.step_size, self.warmup = history, step, warmup
         self.preprocess = preprocess
         self.streams = streams
+        self.coll_temperature = float(coll_temperature)
         self.span = history * step + 1
         # ring position of frame t−j·n is (pos − j·n) mod span, oldest first
         self._offsets = torch.arange(history, -1, -1) * step
@@ -217,7 +224,10 @@ class StreamingPolicy:
         """One prediction per frame: frames[i] is the next frame of stream streams[i]."""
         out = self.outputs(frames, streams)
         n = len(frames)
-        coll = torch.sigmoid(out["coll"]).tolist() if "coll" in out else [None] * n
+        if "coll" in out:
+            coll = torch.sigmoid(out["coll"] / self.coll_temperature).tolist()
+        else:
+            coll = [None] * n
         # A collision-only system (an ablation without RegProj) steers nothing: 0.
         steer = out["steer"].tolist() if "steer" in out else [0.0] * n
         return [Prediction(steer=s, coll_prob=c) for s, c in zip(steer, coll, strict=True)]
