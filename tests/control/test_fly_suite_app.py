@@ -82,6 +82,7 @@ def test_a_trained_policy_flies_the_suite_on_fewer_streams(
     assert metrics["system"] == "mulvprl" and metrics["seed"] == 1  # the training seed
     assert manifest["ckpt"] == str(tiny_ckpts[1]) and manifest["camera"] == [64, 48]
     assert manifest["training_seed"] == 1 and manifest["streaming"] is True
+    assert manifest["calibration"]["applied"] is False  # no calibration file beside it
     assert metrics["suite/flights"] == 5
     rows = (tmp_path / "flights.jsonl").read_text().splitlines()
     assert all(json.loads(r)["steps"] <= 30 for r in rows)

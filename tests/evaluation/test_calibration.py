@@ -14,7 +14,7 @@ from eval_runs import compose_app, train_tiny
 
 from mulvprl.apps import eval as eval_app
 from mulvprl.apps.checkpoints import load_policy
-from mulvprl.apps.fly import run_flight
+from mulvprl.apps.fly import run_flight, run_suite
 from mulvprl.errors import MulvprlError
 from mulvprl.evaluation.calibration import (
     TEMPERATURE_RANGE,
@@ -127,6 +127,18 @@ def test_flights_read_the_calibration_file(calibrated_run, tmp_path: Path) -> No
     logit = calibrated.outputs([frame])["coll"][0]
     calibrated.reset()
     assert calibrated(frame).coll_prob == pytest.approx(float(torch.sigmoid(logit / t)), rel=1e-6)
+
+
+def test_suite_flights_read_the_calibration_file(calibrated_run, tmp_path: Path) -> None:
+    ckpt = calibrated_run["ckpt"]
+    limits = ("limits.max_time_s=1", "limits.exploration_time_s=1")
+    run_suite(compose_app("fly", f"ckpt={ckpt}", "suite=heldout_small", *limits), tmp_path)
+    manifest = json.loads((tmp_path / "manifest.json").read_text())
+    assert manifest["calibration"]["applied"] is True
+    assert (
+        manifest["calibration"]["temperature"]
+        == read_calibration(calibration_path(ckpt))["temperature"]
+    )
 
 
 def test_a_calibration_of_other_weights_is_not_applied(calibrated_run, tmp_path: Path) -> None:

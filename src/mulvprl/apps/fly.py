@@ -24,7 +24,7 @@ import torch
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
-from mulvprl.apps.checkpoints import load_policy, load_trained, trained_model
+from mulvprl.apps.checkpoints import coll_calibration, load_policy, load_trained, trained_model
 from mulvprl.apps.cli import hydra_app
 from mulvprl.apps.run_dir import (
     METRICS_FILE,
@@ -240,6 +240,7 @@ class SuitePilot:
     training_seed: int | None = None  # the checkpoint's run config's seed (references: none)
     window: Window | None = None
     coll_window: Window | None = None
+    calibration: dict[str, Any] | None = None  # the collision head's temperature and its source
 
 
 def build_suite_pilot(cfg: DictConfig, flights: Sequence[FlightSpec]) -> SuitePilot:
@@ -256,7 +257,15 @@ def build_suite_pilot(cfg: DictConfig, flights: Sequence[FlightSpec]) -> SuitePi
         raise MulvprlError(f"streams={cfg.streams}: expected null (all flights) or >= 1")
     trained = load_trained(cfg.ckpt)
     coll = trained_model(load_trained(cfg.coll_ckpt), "coll_ckpt") if cfg.coll_ckpt else None
-    loaded = flying_policy(trained_model(trained, "ckpt"), coll, cfg.warmup, cfg.streaming, streams)
+    calibration = coll_calibration(cfg.get("calibration", "auto"), cfg.coll_ckpt or cfg.ckpt)
+    loaded = flying_policy(
+        trained_model(trained, "ckpt"),
+        coll,
+        cfg.warmup,
+        cfg.streaming,
+        streams,
+        calibration["temperature"],
+    )
     seed = trained.config.get("seed")
     return SuitePilot(
         CameraPilots(loaded.policy),
@@ -266,6 +275,7 @@ def build_suite_pilot(cfg: DictConfig, flights: Sequence[FlightSpec]) -> SuitePi
         seed if isinstance(seed, int) and not isinstance(seed, bool) else None,
         loaded.window,
         loaded.coll_window,
+        calibration,
     )
 
 
@@ -314,6 +324,7 @@ def run_suite(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
         },
         "window": _described(flying.window),
         "coll_window": _described(flying.coll_window),
+        "calibration": flying.calibration,
         "limits": OmegaConf.to_container(cfg.limits),
     }
     write_json_atomic(run_dir / "manifest.json", manifest)
