@@ -9,6 +9,7 @@ from pathlib import Path
 import lightning.pytorch as pl
 import pytest
 import torch
+from shared import compose_config
 
 from mulvprl.apps import train as train_app
 from mulvprl.datamodules.layout import read_split
@@ -99,3 +100,14 @@ def test_dagger_needs_the_datasets_worlds(compose_train, tmp_path: Path) -> None
         train_app.train_dagger(
             compose_train(*DAGGER, "dagger.retrain=some"), tmp_path / "x", train_app.PhaseTimer()
         )
+
+
+def test_the_recorder_options_are_the_data_configs() -> None:
+    cfg = compose_config(
+        "data.root=/nowhere", "data.simulate.collision_label=ttc", "data.simulate.scale=tiny"
+    )
+    options = train_app.recorder_options(cfg, "dagger")
+    assert (options.scale, options.collision_label, options.width) == ("tiny", "ttc", 128)
+    other = compose_config("data.root=/nowhere", "dagger.seed=3")
+    assert train_app.recorder_options(other, "dagger").seed == 3
+    assert train_app.recorder_options(other, "flight_validation").seed == 0

@@ -95,10 +95,16 @@ def test_monitor_false_keeps_the_stage_monitor(compose_train, tmp_path: Path) ->
     assert states[0]["monitor"] == "val/loss"
 
 
-def test_worlds_need_a_scale_or_names(compose_train) -> None:
-    cfg = compose_train("flight_validation.enabled=true")  # data.simulate=null: no scale
+def test_worlds_need_a_scale_or_names(compose_train, tmp_path: Path) -> None:
+    # data.simulate=null and a dataset without recording.json: nothing says which worlds
+    cfg = compose_train("flight_validation.enabled=true", f"data.root={tmp_path}")
     with pytest.raises(MulvprlError, match=r"flight_validation\.scale/seed"):
         train_app.flight_validation(cfg)
+    # the tiny dataset's recording.json does
+    recorded = compose_train("flight_validation.enabled=true")
+    assert [w.name for w in train_app.flight_validation(recorded).worlds] == [
+        "validation00-corridor"
+    ]
     named = compose_train("flight_validation.enabled=true", "flight_validation.worlds=[deadend]")
     assert [w.name for w in train_app.flight_validation(named).worlds] == ["deadend"]
     tiny = compose_train(*FLIGHTS, "flight_validation.worlds=5")  # the split has 1

@@ -15,14 +15,25 @@ from mulvprl.control import Prediction
 from mulvprl.control.dagger import DaggerFlights, flight_starts, fly_visits
 from mulvprl.datamodules.layout import read_split
 from mulvprl.errors import MulvprlError
-from mulvprl.sim import Camera, ExpertPilot, Pose, collision_label, fly_collision, fly_steering
+from mulvprl.sim import (
+    Camera,
+    CollisionRule,
+    ExpertPilot,
+    Pose,
+    collision_label,
+    distance_ahead,
+    fly_collision,
+    fly_steering,
+)
 from mulvprl.sim.dagger import (
     VisitedStates,
     expert_labels,
     read_round,
+    recorded_options,
     recorded_worlds,
     write_round,
 )
+from mulvprl.sim.options import RANDOMISE_ALL, RECORDING_FILE
 from mulvprl.sim.recorder import dataset_worlds
 from mulvprl.tasks import SPLITS, TRAINING
 
@@ -160,3 +171,26 @@ def test_short_flights_are_left_out_and_bad_rounds_refused(visits, tmp_path: Pat
 
 def test_the_recorded_worlds_are_the_recorders_training_worlds(tiny_sim_root: Path) -> None:
     assert recorded_worlds(tiny_sim_root) == {w.name for w in WORLDS}
+
+
+def test_a_round_labels_and_looks_as_its_dataset_was_recorded(
+    tiny_sim_root: Path, visits, tmp_path: Path
+) -> None:
+    rule = CollisionRule(kind="ttc", ttc_s=2.5)
+    out = tmp_path / "round1"
+    write_round(out, tiny_sim_root, visits[:1], 1, CAMERA, rule=rule, randomise=RANDOMISE_ALL)
+    assert (out / RECORDING_FILE).read_bytes() == (tiny_sim_root / RECORDING_FILE).read_bytes()
+    v = visits[0]
+    coll = np.loadtxt(out / TRAINING / "dagger1_collision001" / "labels.txt", dtype=np.int64)
+    ahead = distance_ahead(v.world, v.poses)
+    assert coll.tolist() == (ahead < 2.5 * v.speeds).astype(int).tolist()
+    meta = json.loads((out / TRAINING / "dagger1_collision001" / "meta.json").read_text())
+    assert meta["collision_label"] == "ttc" and set(meta["randomised"]) >= {"exposure", "lighting"}
+    plain = tmp_path / "plain"
+    write_round(plain, tiny_sim_root, visits[:1], 1, CAMERA)
+    frame = sorted((out / TRAINING / "dagger1_steer001" / "images").iterdir())[0]
+    same = plain / TRAINING / "dagger1_steer001" / "images" / frame.name
+    assert frame.read_bytes() != same.read_bytes()  # another look
+    assert recorded_options(out) == recorded_options(tiny_sim_root)
+    assert recorded_options(tiny_sim_root).scale == "tiny"
+    assert recorded_options(tmp_path) is None

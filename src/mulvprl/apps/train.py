@@ -23,7 +23,7 @@ from hydra.types import RunMode
 from hydra.utils import instantiate
 from lightning.pytorch.accelerators import CPUAccelerator
 from lightning.pytorch.utilities import rank_zero_only
-from omegaconf import DictConfig, OmegaConf, open_dict
+from omegaconf import DictConfig, ListConfig, OmegaConf, open_dict
 
 from mulvprl.allocator import keep_freed_memory, return_freed_memory
 from mulvprl.apps.checkpoints import load_trained, trained_model
@@ -50,6 +50,7 @@ from mulvprl.apps.run_dir import (
 )
 from mulvprl.control import flying_policy
 from mulvprl.control.dagger import DaggerFlights, fly_visits
+from mulvprl.datamodules import simulator_options
 from mulvprl.errors import MulvprlError, exit_on_user_error
 from mulvprl.evaluation.calibration import calibrate, calibration_metrics, write_calibration
 from mulvprl.lightning_modules import (
@@ -63,7 +64,15 @@ from mulvprl.lightning_modules.flight_validation import PROGRESS, FlightValidati
 from mulvprl.memory import GIB, estimate, plan_checkpointing
 from mulvprl.models import count_parameters, trainable_parameters
 from mulvprl.sim import Camera, World, named_world
-from mulvprl.sim.dagger import RoundSummary, read_round, recorded_worlds, write_round
+from mulvprl.sim.dagger import (
+    RoundSummary,
+    collision_rule,
+    read_round,
+    recorded_options,
+    recorded_worlds,
+    write_round,
+)
+from mulvprl.sim.options import RecorderOptions
 from mulvprl.sim.recorder import dataset_worlds
 from mulvprl.tasks import TESTING, TRAINING, VALIDATION
 
@@ -115,27 +124,51 @@ def build_callbacks(
     return [*callbacks, ResumeState(), RunConfig(config, stage), record]
 
 
-def sim_worlds(key: str, spec: Any, split: str, scale: str | None, seed: int | None) -> list[World]:
-    """`<key>.worlds` as worlds: an integer N is the first N worlds of `split` that the simulator
-    records for `<key>.scale` and `<key>.seed` (null: all of them), a list names worlds."""
+def recorder_options(cfg: DictConfig, key: str) -> RecorderOptions | None:
+    """The recorder options of the run's simulator data: `data.simulate`'s (the datamodule
+    refuses a dataset recorded otherwise), else the dataset's recording.json, with `<key>.scale`
+    and `<key>.seed` where set (alone they stand for a dataset recorded with every lever at its
+    default). None: nothing says how the data were recorded."""
+    data, node = cfg.data, cfg[key]
+    size = {"width": int(data.width), "height": int(data.height)}
+    simulate = data.get("simulate")
+    if simulate is not None:
+        simulate = OmegaConf.to_container(simulate, resolve=True)
+        options = simulator_options(simulate, size["width"], size["height"])
+    else:
+        options = recorded_options(Path(data.root))
+    given = {k: node.get(k) for k in ("scale", "seed") if node.get(k) is not None}
+    if options is None:
+        if len(given) < 2:
+            return None
+        return RecorderOptions.from_mapping({**given, **size}, where=f"{key}.")
+    return RecorderOptions.from_mapping({**options.as_dict(), **given}, where=f"{key}.")
+
+
+def sim_worlds(key: str, spec: Any, split: str, options: RecorderOptions | None) -> list[World]:
+    """`<key>.worlds` as worlds: an integer N is the first N worlds of `split` that the recorder
+    flies with `options` (null: all of them), a list names worlds."""
     if isinstance(spec, str) or not (spec is None or isinstance(spec, int)):
         return [named_world(str(name)) for name in spec]
     if spec is not None and spec < 1:
         raise MulvprlError(f"{key}.worlds={spec}: expected a positive count or a list of names")
-    if scale is None or seed is None:
+    if options is None:
         raise MulvprlError(
-            f"{key}.scale/seed: null (the data config simulates nothing); set them to the scale "
-            f"and seed the dataset was recorded with, or {key}.worlds to a list of named worlds"
+            f"{key}.scale/seed: null (the data config simulates nothing and the dataset has no "
+            f"recording.json); set them to the scale and seed the dataset was recorded with, or "
+            f"{key}.worlds to a list of named worlds"
         )
-    return list(dataset_worlds(str(scale), int(seed))[split][:spec])
+    return list(dataset_worlds(options.scale, options.seed, options)[split][:spec])
 
 
 def flight_validation(cfg: DictConfig) -> FlightValidation | None:
     """The closed-loop validation of `cfg.flight_validation` (None when disabled)."""
-    node = cfg.get("flight_validation")
+    key = "flight_validation"
+    node = cfg.get(key)
     if not node or not node.enabled:
         return None
-    worlds = sim_worlds("flight_validation", node.worlds, VALIDATION, node.scale, node.seed)
+    options = None if isinstance(node.worlds, ListConfig) else recorder_options(cfg, key)
+    worlds = sim_worlds(key, node.worlds, VALIDATION, options)
     data = OmegaConf.to_container(cfg.data, resolve=True)
     return FlightValidation(worlds, data, float(node.time_limit_s), seed=int(cfg.seed))
 
@@ -355,10 +388,17 @@ def check_recorded(worlds: list[World], root: Path, node: DictConfig) -> None:
 
 
 def dagger_data(
-    cfg: DictConfig, index: int, out: Path, previous: Path, ckpt: str, worlds: list[World]
+    cfg: DictConfig,
+    index: int,
+    out: Path,
+    previous: Path,
+    ckpt: str,
+    worlds: list[World],
+    options: RecorderOptions | None,
 ) -> RoundSummary:
     """Round `index`'s dataset at `out` (kept when a finished one is there): `previous` plus the
-    states that the policy of `ckpt` visits in `worlds`, labelled by the expert."""
+    states that the policy of `ckpt` visits in `worlds`, rendered and labelled as the recorder
+    does with `options` (its defaults where None)."""
     done = read_round(out)
     if done is not None:
         return done
@@ -373,9 +413,18 @@ def dagger_data(
     policy = flying_policy(model, streams=min(count, DAGGER_STREAMS)).policy
     camera = Camera(width=int(cfg.data.width), height=int(cfg.data.height), noise_std=2.0)
     visits = fly_visits(policy, worlds, camera, flights, seed=[int(cfg.seed), index])
-    image_format = str((cfg.data.get("simulate") or {}).get("image_format") or "jpg")
+    options = options or RecorderOptions(width=camera.width, height=camera.height)
     summary = write_round(
-        out, previous, visits, index, camera, int(cfg.seed), image_format, int(node.min_frames)
+        out,
+        previous,
+        visits,
+        index,
+        camera,
+        int(cfg.seed),
+        options.image_format,
+        int(node.min_frames),
+        collision_rule(options),
+        options.randomise if TRAINING in options.apply_to else None,
     )
     log.info(
         f"DAgger round {index}: {summary.experiments} flights, {summary.frames} frames added "
@@ -407,7 +456,8 @@ def train_dagger(cfg: DictConfig, run_dir: Path, timer: PhaseTimer) -> dict[str,
     elif metrics_path.is_file():
         log.info(f"Run already finished; results in {metrics_path} (resume=false to train again)")
         return read_json(metrics_path) or {}
-    worlds = sim_worlds("dagger", node.worlds, TRAINING, node.scale, node.seed)
+    options = recorder_options(cfg, "dagger")
+    worlds = sim_worlds("dagger", node.worlds, TRAINING, options)
     if (Path(cfg.data.root) / TRAINING).is_dir():  # else recorded by round 0, checked after it
         check_recorded(worlds, Path(cfg.data.root), node)
     final = list(cfg.stages)[-1]
@@ -419,7 +469,8 @@ def train_dagger(cfg: DictConfig, run_dir: Path, timer: PhaseTimer) -> dict[str,
             data_root = here / "data"
             with timer(f"round{index}", "DAgger flights, data"):
                 ckpt = metrics["checkpoints"][final]
-                added.append(dagger_data(cfg, index, data_root, previous, ckpt, worlds))
+                summary = dagger_data(cfg, index, data_root, previous, ckpt, worlds, options)
+                added.append(summary)
             if node.retrain == "final":
                 for name in list(cfg.stages)[:-1]:
                     done = round_dir(run_dir, index - 1) / name / STAGE_DONE_FILE

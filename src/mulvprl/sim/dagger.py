@@ -5,7 +5,10 @@ A round's dataset is a new folder: its validation and testing splits and every e
 experiment are relative symbolic links to the folders they came from (unchanged, and their frame
 caches reused), and the new experiments are written beside them, named `dagger<r>_steerNNN` and
 `dagger<r>_collisionNNN` (the same visited frames, once with the expert's steering, once with the
-collision rule). Torch-free: the flying is `mulvprl.control.dagger`'s.
+collision rule). They are rendered and labelled as the recorder would have: its camera, the
+dataset's collision rule and, where the dataset randomises the training split's looks, a look
+drawn per experiment; `recording.json` is the previous dataset's (its options hold for the new
+experiments too). Torch-free: the flying is `mulvprl.control.dagger`'s.
 """
 
 from __future__ import annotations
@@ -23,10 +26,12 @@ from mulvprl.errors import MulvprlError
 from mulvprl.sim.camera import Camera
 from mulvprl.sim.dynamics import Pose
 from mulvprl.sim.expert import ExpertPilot
-from mulvprl.sim.flights import COLLISION_THRESHOLD, Flight, distance_ahead
+from mulvprl.sim.flights import CollisionRule, Flight, distance_ahead
+from mulvprl.sim.options import RECORDING_FILE, Randomise, RecorderOptions
+from mulvprl.sim.randomise import vary_view
 
-# The recorder's writer and atomic folder: a DAgger experiment is byte for byte what the recorder
-# would write for a flight through the same poses.
+# The recorder's writer and atomic folder: a DAgger experiment is what the recorder would write
+# for a flight through the same poses.
 from mulvprl.sim.recorder import FIRST_TIMESTAMP_NS, _atomic_folder, _write_experiment
 from mulvprl.sim.world import World
 from mulvprl.tasks import SPLITS, TRAINING
@@ -48,27 +53,59 @@ class VisitedStates:
         return int(self.poses.shape[0])
 
 
-def expert_labels(world: World, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def expert_labels(
+    world: World,
+    poses: np.ndarray,
+    speeds: np.ndarray | None = None,
+    rule: CollisionRule = CollisionRule(),  # noqa: B008 (frozen)
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(steering, collision, distance ahead) per pose (N, 3): the expert's steering label
-    (`ExpertPilot.steering`) and the recorder's collision rule (`collision_label`: something
-    nearer than 1 m straight ahead within the body's width)."""
+    (`ExpertPilot.steering`) and the dataset's collision rule (the default: `collision_label`,
+    something nearer than 1 m straight ahead within the body's width; `ttc` needs `speeds`)."""
     expert = ExpertPilot(world)
     poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
     steer = np.array([expert.steering(Pose(*map(float, p))) for p in poses], dtype=np.float32)
-    ahead = np.asarray(distance_ahead(world, poses)).reshape(-1)
-    return steer, (ahead < COLLISION_THRESHOLD).astype(np.int64), ahead
+    ahead = np.asarray(distance_ahead(world, poses), dtype=np.float64).reshape(-1)
+    speeds = np.zeros(len(poses)) if speeds is None else np.asarray(speeds, dtype=np.float64)
+    return steer, rule.labels(ahead, speeds), ahead
 
 
-def labelled_flights(visited: VisitedStates) -> tuple[Flight, Flight]:
+def labelled_flights(
+    visited: VisitedStates,
+    rule: CollisionRule = CollisionRule(),  # noqa: B008 (frozen)
+) -> tuple[Flight, Flight]:
     """The visited states as a steering and a collision trajectory, labelled by the expert."""
-    steer, coll, ahead = expert_labels(visited.world, visited.poses)
     poses = np.asarray(visited.poses, dtype=np.float64)
     speeds = np.asarray(visited.speeds, dtype=np.float64)
+    steer, coll, ahead = expert_labels(visited.world, poses, speeds, rule)
     name = visited.world.name
     return (
         Flight(name, "steering", poses, speeds, steer),
         Flight(name, "collision", poses, speeds, coll, distance_ahead=ahead),
     )
+
+
+def collision_rule(options: RecorderOptions) -> CollisionRule:
+    """The collision rule a dataset recorded with `options` labels by."""
+    return CollisionRule(
+        kind=options.collision_label,
+        threshold_m=options.collision_threshold_m,
+        ttc_s=options.ttc_s,
+        speed_mps=options.flight_speed_mps,
+    )
+
+
+def recorded_options(root: Path) -> RecorderOptions | None:
+    """The options ROOT/recording.json says the dataset was recorded with (None: no such file,
+    a dataset of before the recorder had options or not the simulator's)."""
+    path = Path(root) / RECORDING_FILE
+    if not path.is_file():
+        return None
+    try:
+        options = json.loads(path.read_text())["options"]
+    except (ValueError, KeyError, TypeError) as error:
+        raise MulvprlError(f"{path}: unreadable ({error})") from error
+    return RecorderOptions.from_mapping(options, where=f"{path}: ")
 
 
 @dataclass(frozen=True)
@@ -100,10 +137,14 @@ def write_round(
     seed: int = 0,
     image_format: str = "jpg",
     min_frames: int = 10,
+    rule: CollisionRule = CollisionRule(),  # noqa: B008 (frozen)
+    randomise: Randomise | None = None,
 ) -> RoundSummary:
     """Write the dataset of DAgger round `round_index` (≥ 1) at `out`: `previous` (the base
     dataset, or the previous round's) plus the visited states of at least `min_frames` frames,
-    rendered by `camera` at the visited poses with sensor noise from (`seed`, round, flight).
+    rendered by `camera` at the visited poses with sensor noise from (`seed`, round, flight),
+    collision labels by `rule`, and a look per experiment drawn by `randomise`'s per-experiment
+    factors (the recorder's `vary_view`) where given.
 
     `out` appears only once complete (the recorder's atomic folder); a non-empty `out` is refused.
     """
@@ -132,16 +173,23 @@ def write_round(
         for entry in sorted((previous / TRAINING).iterdir()):
             if entry.is_dir() and not entry.name.startswith("."):
                 _link(entry.resolve(), training / entry.name)
+        if (previous / RECORDING_FILE).is_file():
+            shutil.copyfile(previous / RECORDING_FILE, tmp / RECORDING_FILE)
         for i, states in enumerate(kept, start=1):
-            rng = np.random.default_rng(np.random.SeedSequence([seed, round_index, i]))
-            frames = [camera.render(states.world, Pose(*map(float, p)), rng) for p in states.poses]
-            t0 = FIRST_TIMESTAMP_NS + round_index * 10**16 + i * 10**12
+            noise_seq, view_seq = np.random.SeedSequence([seed, round_index, i]).spawn(2)
+            rng = np.random.default_rng(noise_seq)
             meta = {"seed": seed, "split": TRAINING, "dagger_round": round_index}
             meta["outcome"] = states.outcome
-            steering, collision = labelled_flights(states)
+            seen, eye = states.world, camera
+            if randomise is not None and randomise.per_experiment:
+                view = np.random.default_rng(view_seq)
+                seen, eye, meta["randomised"] = vary_view(seen, camera, view, randomise)
+            frames = [eye.render(seen, Pose(*map(float, p)), rng) for p in states.poses]
+            t0 = FIRST_TIMESTAMP_NS + round_index * 10**16 + i * 10**12
+            steering, collision = labelled_flights(states, rule)
             for flight, name in ((steering, "steer"), (collision, "collision")):
                 folder = training / f"dagger{round_index}_{name}{i:03d}"
-                _write_experiment(folder, flight, frames, t0, meta, image_format)
+                _write_experiment(folder, flight, frames, t0, meta, image_format, rule)
             positive += int(collision.labels.sum())
         summary = RoundSummary(
             round_index, len(kept), int(sum(len(v) for v in kept)), positive, outcomes
