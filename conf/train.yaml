@@ -35,8 +35,9 @@ mixed_precision: false
 # mulvprl.allocator): ~1.8x faster CPU training steps, the process keeps its peak memory.
 keep_freed_memory: true
 # Closed-loop validation (docs/flight.md): after every validation epoch of the final stage, fly the
-# model through `worlds` (an integer: the first N worlds of the validation split that data.simulate's
-# scale and seed record; or a list of named worlds, e.g. [corridor1, deadend]) for at most
+# model through `worlds` (an integer: the first N worlds of the validation split as recorded with
+# the data's recorder options, data.simulate's or the dataset's recording.json, scale and seed
+# replaced where set here; or a list of named worlds, e.g. [corridor1, deadend]) for at most
 # time_limit_s simulated seconds each, with mulvprl-fly's default controller, and log
 # val/flight_success (share within 2 m of the centreline's end) and val/flight_progress (mean share
 # of the centreline flown). monitor: true keeps the final stage's checkpoint that flew furthest
@@ -49,13 +50,14 @@ flight_validation:
   time_limit_s: 300.0
   monitor: true
 # DAgger (docs/training.md): rounds > 0 flies the trained policy through the training worlds
-# (`worlds`: null = all that data.simulate's scale and seed record, N = the first N, or a list of
-# named worlds), flights_per_world flights each (the first from the start, the others from random
-# centreline points), each for at most time_limit_s (or trapped: no progress in trap_time_s),
-# labels the states it visited with the expert's steering and the collision rule, adds them to
-# the training split (flights of at least min_frames frames), and trains again: every stage
-# (retrain: all) or only the final one on round 0's earlier stages (retrain: final). Round r lives
-# in <run dir>/round<r>/ (its dataset in round<r>/data/); a rerun continues where it stopped.
+# (`worlds`: null = all the data's training worlds, N = the first N; scale and seed as for
+# flight_validation), flights_per_world flights each (the first from the start, the others from
+# random centreline points), each for at most time_limit_s (or trapped: no progress in
+# trap_time_s), labels the states it visited with the expert's steering and the data's collision
+# rule, adds them to the training split (flights of at least min_frames frames), and trains again:
+# every stage (retrain: all) or only the final one on round 0's earlier stages (retrain: final).
+# Round r lives in <run dir>/round<r>/ (its dataset in round<r>/data/); a rerun continues where it
+# stopped.
 dagger:
   rounds: 0
   retrain: all
