@@ -26,7 +26,7 @@ from lightning.pytorch.utilities import rank_zero_only
 from omegaconf import DictConfig, ListConfig, OmegaConf, open_dict
 
 from mulvprl.allocator import keep_freed_memory, return_freed_memory
-from mulvprl.apps.checkpoints import load_trained, trained_model
+from mulvprl.apps.checkpoints import load_policy, load_trained
 from mulvprl.apps.cli import hydra_app
 from mulvprl.apps.console import (
     PhaseTimer,
@@ -48,7 +48,6 @@ from mulvprl.apps.run_dir import (
     run_lock,
     write_json_atomic,
 )
-from mulvprl.control import flying_policy
 from mulvprl.control.dagger import DaggerFlights, fly_visits
 from mulvprl.datamodules import simulator_options
 from mulvprl.errors import MulvprlError, exit_on_user_error
@@ -409,8 +408,8 @@ def dagger_data(
         int(node.flights_per_world), float(node.time_limit_s), float(node.trap_time_s)
     )
     count = len(worlds) * flights.flights_per_world
-    model = trained_model(load_trained(ckpt), f"round {index - 1}'s policy")
-    policy = flying_policy(model, streams=min(count, DAGGER_STREAMS)).policy
+    # Flown as mulvprl-fly flies it: p_coll calibrated where calibrate_coll=true left a file.
+    policy = load_policy(ckpt, streams=min(count, DAGGER_STREAMS), calibration="auto").policy
     camera = Camera(width=int(cfg.data.width), height=int(cfg.data.height), noise_std=2.0)
     visits = fly_visits(policy, worlds, camera, flights, seed=[int(cfg.seed), index])
     options = options or RecorderOptions(width=camera.width, height=camera.height)
