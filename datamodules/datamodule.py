@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 
@@ -21,6 +22,8 @@ from .preprocess import Preprocess
 from .sampling import SeededBatchSampler
 from .scored_frames import frames_record
 from .windows import SequenceDataset, collate
+
+log = logging.getLogger(__name__)
 
 _STAGE_SPLITS = {
     "fit": (TRAINING, VALIDATION),
@@ -85,6 +88,7 @@ class NavigationDataModule(L.LightningDataModule):
         self.scored: dict[str, SequenceDataset] = {}
         self.train_sampler: SeededBatchSampler | None = None
         self._trajectories: dict[str, list[Trajectory]] = {}
+        self._ahead: dict[str, list[np.ndarray] | None] = {}
 
     @property
     def image_size(self) -> tuple[int, int]:
@@ -189,6 +193,29 @@ class NavigationDataModule(L.LightningDataModule):
         return (
             self.on_after_batch_transfer(move_data_to_device(batch, device), 0) for batch in loader
         )
+
+    def distance_ahead(self, split: str) -> list[np.ndarray] | None:
+        """Per experiment of `split` (in the batches' `experiment` order), the distance ahead (m)
+        of each frame at the pose the simulator recorded, in the world rebuilt: what the
+        free-space false-alarm metric labels frames by. None for data that are no simulator
+        recording (HDIN, DroNet), a procedural split without `simulate` (its worlds cannot be
+        drawn again), or a world rebuilt differently from the recorded one (logged)."""
+        if split not in self._ahead:
+            from mulvprl.sim.replay import ReplayError, recorded_distance_ahead, split_worlds
+
+            trajectories = self._split(split)
+            simulate = self.simulate or {}
+            ahead = None
+            try:
+                ahead = recorded_distance_ahead(
+                    [self.root / split / t.name for t in trajectories],
+                    [len(t) for t in trajectories],
+                    split_worlds(split, simulate.get("scale"), simulate.get("seed")),
+                )
+            except ReplayError as error:
+                log.warning(f"no free-space false-alarm metric on {split}: {error}")
+            self._ahead[split] = ahead
+        return self._ahead[split]
 
     def on_after_batch_transfer(self, batch: dict, dataloader_idx: int) -> dict:
         for key in ("frames", "future"):

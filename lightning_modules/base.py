@@ -12,6 +12,7 @@ from mulvprl.errors import MulvprlError
 from mulvprl.metrics import NavigationMetrics
 from mulvprl.models import keras_l2_to_weight_decay, weight_decay_groups
 from mulvprl.optim import keras_inverse_time_decay
+from mulvprl.tasks import TESTING, VALIDATION
 
 OptimizerFactory = Callable[[Iterable], torch.optim.Optimizer]
 SchedulerFactory = Callable[[torch.optim.Optimizer], torch.optim.lr_scheduler.LRScheduler]
@@ -81,16 +82,20 @@ class PolicyStage(StageModule):
         self.metrics.update(self(batch["frames"]), batch)
 
     def on_validation_epoch_start(self) -> None:
-        self.set_metric_references()
+        self.set_metric_references(VALIDATION)
 
     def on_test_epoch_start(self) -> None:
-        self.set_metric_references()
+        self.set_metric_references(TESTING)
 
-    def set_metric_references(self) -> None:
+    def set_metric_references(self, split: str) -> None:
+        """The training references, and the split's distances ahead where the datamodule knows
+        them (simulator data: the free-space false alarms)."""
         datamodule = getattr(self.trainer, "datamodule", None)
         if datamodule is not None and hasattr(datamodule, "train_label_stats"):
             stats = datamodule.train_label_stats()
             self.metrics.set_references(stats["steer_mean"], stats["coll_majority"])
+        distance_ahead = getattr(datamodule, "distance_ahead", None)
+        self.metrics.set_distance_ahead(distance_ahead(split) if distance_ahead else None)
         self.metrics.reset()
 
     def on_validation_epoch_end(self) -> None:

@@ -92,7 +92,8 @@ def evaluate(
     """Run `module` (in eval mode) over the common test frames of `split` and measure it.
 
     The metric references (constant steering, majority class) come from the training split, as
-    in the training app's test.
+    in the training app's test; on simulator data the split's distances ahead add the collision
+    head's false alarms on free steering frames, as there too.
     """
     if split not in EVAL_SPLITS:
         raise MulvprlError(f"split={split!r}: expected one of {list(EVAL_SPLITS)}")
@@ -100,6 +101,7 @@ def evaluate(
     plugin = precision_plugin(precision, device)
     batches_of_split = datamodule.float_batches(split, device)
     references = datamodule.train_label_stats()
+    distance_ahead = datamodule.distance_ahead(split)
 
     module = plugin.convert_module(module.to(device)).eval()
     batches: list[dict[str, torch.Tensor]] = []
@@ -113,7 +115,7 @@ def evaluate(
                 with plugin.forward_context():
                     outputs = module(batch["frames"])
                     if metrics is None:
-                        metrics = _metrics(outputs, epsilons, references, device)
+                        metrics = _metrics(outputs, epsilons, references, distance_ahead, device)
                     metrics.update(outputs, batch)
                 batches.append(_per_sample(outputs, batch))
     finally:
@@ -148,6 +150,7 @@ def _metrics(
     outputs: dict[str, torch.Tensor],
     epsilons: tuple[float, ...],
     references: dict[str, float],
+    distance_ahead: list[np.ndarray] | None,
     device: torch.device,
 ) -> NavigationMetrics:
     tasks = tuple(t for t in ("steer", "coll") if t in outputs)
@@ -158,6 +161,7 @@ def _metrics(
         )
     metrics = NavigationMetrics(tasks, tuple(epsilons)).to(device)
     metrics.set_references(references["steer_mean"], references["coll_majority"])
+    metrics.set_distance_ahead(distance_ahead)
     return metrics
 
 
