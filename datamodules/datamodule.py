@@ -14,6 +14,7 @@ from torch.utils.data import DataLoader, DistributedSampler
 
 from mulvprl.errors import DatasetError, MulvprlError
 from mulvprl.sim.options import RecorderOptions
+from mulvprl.sim.replay import ReplayError, recorded_distance_ahead, recorded_options, split_worlds
 from mulvprl.tasks import COLL, SPLITS, STEER, TESTING, TRAINING, VALIDATION
 
 from .frame_cache import open_frame_cache
@@ -198,19 +199,18 @@ class NavigationDataModule(L.LightningDataModule):
         """Per experiment of `split` (in the batches' `experiment` order), the distance ahead (m)
         of each frame at the pose the simulator recorded, in the world rebuilt: what the
         free-space false-alarm metric labels frames by. None for data that are no simulator
-        recording (HDIN, DroNet), a procedural split without `simulate` (its worlds cannot be
-        drawn again), or a world rebuilt differently from the recorded one (logged)."""
+        recording (HDIN, DroNet), a procedural split whose recorder options are unknown (no
+        recording.json, no `simulate`: its worlds cannot be drawn again), or a world rebuilt
+        differently from the recorded one (logged)."""
         if split not in self._ahead:
-            from mulvprl.sim.replay import ReplayError, recorded_distance_ahead, split_worlds
-
             trajectories = self._split(split)
-            simulate = self.simulate or {}
+            options = recorded_options(self.root) or self.recorder_options
             ahead = None
             try:
                 ahead = recorded_distance_ahead(
                     [self.root / split / t.name for t in trajectories],
                     [len(t) for t in trajectories],
-                    split_worlds(split, simulate.get("scale"), simulate.get("seed")),
+                    split_worlds(split, options),
                 )
             except ReplayError as error:
                 log.warning(f"no free-space false-alarm metric on {split}: {error}")

@@ -143,21 +143,30 @@ def test_absent_for_data_that_are_no_simulator_recording(
     assert "false-alarm" not in caplog.text
 
 
-def test_validation_worlds_are_rebuilt_from_the_recordings_scale_and_seed(
-    tiny_sim_root: Path, tmp_path: Path
+def test_validation_worlds_are_drawn_again_from_the_recordings_options(
+    tiny_sim_root: Path, tmp_path: Path, caplog: pytest.LogCaptureFixture
 ) -> None:
-    with_scale = datamodule(tiny_sim_root, tmp_path / "cache", {"scale": "tiny", "seed": 0})
-    ahead = with_scale.distance_ahead("validation")
+    dm = datamodule(tiny_sim_root, tmp_path / "cache")  # options from its recording.json
+    ahead = dm.distance_ahead("validation")
     assert ahead is not None
-    assert [len(a) for a in ahead] == [len(t) for t in with_scale._split("validation")]
-    n = len(order_of(with_scale, "validation")["task"])
-    metrics = evaluate(ScriptedCollision(np.full(n, 0.7)), with_scale, "validation").metrics
+    assert [len(a) for a in ahead] == [len(t) for t in dm._split("validation")]
+    n = len(order_of(dm, "validation")["task"])
+    metrics = evaluate(ScriptedCollision(np.full(n, 0.7)), dm, "validation").metrics
     assert metrics["coll_false_alarm_free"] == 1.0
     assert metrics["coll_free_frames"] > 0
 
-    without = datamodule(tiny_sim_root, tmp_path / "cache")
-    assert without.distance_ahead("validation") is None
-    assert without.distance_ahead("testing") is not None  # named worlds
+    older = tmp_path / "older"  # recorded before recording.json: options from `simulate`
+    shutil.copytree(tiny_sim_root, older)
+    (older / "recording.json").unlink()
+    simulated = datamodule(older, tmp_path / "cache", {"scale": "tiny", "seed": 0})
+    assert [a.tolist() for a in simulated.distance_ahead("validation")] == [
+        a.tolist() for a in ahead
+    ]
+    unknown = datamodule(older, tmp_path / "cache")
+    with caplog.at_level(logging.WARNING):
+        assert unknown.distance_ahead("validation") is None
+    assert "procedural worlds" in caplog.text
+    assert unknown.distance_ahead("testing") is not None  # named worlds
 
 
 def test_a_world_rebuilt_differently_from_the_recorded_one_gives_no_metric(

@@ -1,5 +1,6 @@
 """The geometry behind a recorded frame: its distance ahead at the pose meta.json stores, in the
-world rebuilt (the named worlds for testing, `dataset_worlds` for the procedural splits).
+world rebuilt (the named worlds for testing, `dataset_worlds` of the recording's options for the
+procedural splits).
 
 Offline checks that label frames by the simulator's own rules read it here, e.g. the collision
 head's false alarms on the steering flights' free views (`mulvprl.metrics.FreeSpaceAlarms`).
@@ -15,6 +16,7 @@ import numpy as np
 
 from mulvprl.errors import MulvprlError
 from mulvprl.sim.flights import distance_ahead
+from mulvprl.sim.options import RECORDING_FILE, RecorderOptions
 from mulvprl.sim.recorder import dataset_worlds
 from mulvprl.sim.world import World
 from mulvprl.sim.worlds import NAMED_WORLDS, named_world
@@ -31,14 +33,26 @@ class ReplayError(MulvprlError):
     """A simulator recording whose frames cannot be placed in their worlds (names the file)."""
 
 
-def split_worlds(split: str, scale: str | None, seed: int | None) -> dict[str, World] | None:
-    """The worlds a recording of `split` flies, by name; None for a procedural split when the
-    recording's scale or seed is unknown (its worlds cannot be drawn again)."""
+def recorded_options(root: Path) -> RecorderOptions | None:
+    """The options ROOT/recording.json says the dataset was recorded with; None without a
+    readable one (a recording older than the options, or no recording)."""
+    try:
+        return RecorderOptions.from_mapping(
+            json.loads((Path(root) / RECORDING_FILE).read_text())["options"]
+        )
+    except (OSError, ValueError, KeyError, TypeError, MulvprlError):
+        return None
+
+
+def split_worlds(split: str, options: RecorderOptions | None) -> dict[str, World] | None:
+    """The worlds a recording of `split` flies, by name; None for a procedural split without the
+    recording's options (its worlds cannot be drawn again)."""
     if split == TESTING:
         return {name: named_world(name) for name in NAMED_WORLDS}
-    if scale is None or seed is None:
+    if options is None:
         return None
-    return {world.name: world for world in dataset_worlds(str(scale), int(seed))[split]}
+    worlds = dataset_worlds(options.scale, options.seed, options)[split]
+    return {world.name: world for world in worlds}
 
 
 def recorded_distance_ahead(
@@ -56,7 +70,8 @@ def recorded_distance_ahead(
     if worlds is None:
         raise ReplayError(
             f"{Path(folders[0]).parent}: procedural worlds, drawn again only from the "
-            "recording's scale and seed (simulate.scale, simulate.seed), which are not given"
+            f"recording's options ({RECORDING_FILE}, or the datamodule's simulate), which are "
+            "not given"
         )
     ahead, errors = [], {}
     for path, meta, n in zip(paths, metas, frames, strict=True):
