@@ -13,8 +13,9 @@ from lightning.fabric.utilities.apply_func import move_data_to_device
 from torch.utils.data import DataLoader, DistributedSampler
 
 from mulvprl.errors import DatasetError, MulvprlError
+from mulvprl.sim.dagger import recorded_options
 from mulvprl.sim.options import RecorderOptions
-from mulvprl.sim.replay import ReplayError, recorded_distance_ahead, recorded_options, split_worlds
+from mulvprl.sim.replay import recorded_distance_ahead, split_worlds
 from mulvprl.tasks import COLL, SPLITS, STEER, TESTING, TRAINING, VALIDATION
 
 from .frame_cache import open_frame_cache
@@ -204,15 +205,15 @@ class NavigationDataModule(L.LightningDataModule):
         differently from the recorded one (logged)."""
         if split not in self._ahead:
             trajectories = self._split(split)
-            options = recorded_options(self.root) or self.recorder_options
             ahead = None
             try:
+                options = self.recorder_options or recorded_options(self.root)
                 ahead = recorded_distance_ahead(
                     [self.root / split / t.name for t in trajectories],
                     [len(t) for t in trajectories],
                     split_worlds(split, options),
                 )
-            except ReplayError as error:
+            except MulvprlError as error:  # ReplayError, or an unreadable recording.json
                 log.warning(f"no free-space false-alarm metric on {split}: {error}")
             self._ahead[split] = ahead
         return self._ahead[split]

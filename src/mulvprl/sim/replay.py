@@ -33,17 +33,6 @@ class ReplayError(MulvprlError):
     """A simulator recording whose frames cannot be placed in their worlds (names the file)."""
 
 
-def recorded_options(root: Path) -> RecorderOptions | None:
-    """The options ROOT/recording.json says the dataset was recorded with; None without a
-    readable one (a recording older than the options, or no recording)."""
-    try:
-        return RecorderOptions.from_mapping(
-            json.loads((Path(root) / RECORDING_FILE).read_text())["options"]
-        )
-    except (OSError, ValueError, KeyError, TypeError, MulvprlError):
-        return None
-
-
 def split_worlds(split: str, options: RecorderOptions | None) -> dict[str, World] | None:
     """The worlds a recording of `split` flies, by name; None for a procedural split without the
     recording's options (its worlds cannot be drawn again)."""
