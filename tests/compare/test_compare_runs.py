@@ -8,6 +8,7 @@ import pytest
 from fake_runs import fake_metrics, write_run
 
 from mulvprl.compare import find_run_dirs, find_runs, load_run
+from mulvprl.compare.runs import TRAINING_VARIANT, training_variant
 from mulvprl.errors import MulvprlError
 
 
@@ -89,6 +90,30 @@ def test_variant_keeps_only_result_changing_overrides(tmp_path: Path) -> None:
         write_run(tmp_path / "b", overrides=("hp.head.lr=0.01", "+trainer.max_epochs=3"))
     )
     assert swept.variant == "+trainer.max_epochs=3,hp.head.lr=0.01"
+
+
+def test_flights_of_differently_trained_models_are_different_variants(tmp_path: Path) -> None:
+    """A flight's metrics carry its checkpoint's training variant, found from the checkpoint's
+    path (a DAgger round's checkpoint sits one folder deeper): a lever's models are not averaged
+    with the default's as if they were seeds."""
+    lever = write_run(tmp_path / "train-lever", overrides=("data.simulate.free_view_share=0.3",))
+    plain = write_run(tmp_path / "train-plain")
+    assert training_variant(lever / "round1" / "head" / "best.ckpt") == (
+        "data.simulate.free_view_share=0.3"
+    )
+    assert training_variant(plain / "head" / "best.ckpt") == ""
+    assert training_variant(tmp_path / "elsewhere" / "best.ckpt") == ""
+    for name, run in (("fly-lever", lever), ("fly-plain", plain)):
+        metrics = fake_metrics("mulvprl", "heldout@92cfa287/seeds=0", 0)
+        metrics[TRAINING_VARIANT] = training_variant(run / "head" / "best.ckpt")
+        write_run(tmp_path / name, data="heldout", metrics=metrics, overrides=("threads=2",))
+    flown = {
+        r.path.name: r.variant for r in find_runs([tmp_path])[0] if r.path.name.startswith("fly")
+    }
+    assert flown == {
+        "fly-lever": "data.simulate.free_view_share=0.3,threads=2",
+        "fly-plain": "threads=2",
+    }
 
 
 def test_metrics_json_identity_wins_over_config(tmp_path: Path) -> None:

@@ -52,6 +52,7 @@ def test_a_reference_flies_the_suite_and_writes_its_files(tmp_path: Path) -> Non
     assert [(r["world"], r["seed"]) for r in rows] == [(w, s) for w in worlds for s in (0, 1)]
     assert {r["kind"] for r in rows} == {"route", "rooms", "office", "corridor"}
     assert metrics["system"] == "expert" and metrics["seed"] is None
+    assert metrics["training_variant"] == ""  # a reference was trained by nobody
     assert metrics["data"] == f"heldout_small@{manifest['hash'][:8]}/seeds=0,1"
     assert metrics["suite/flights"] == 10 and metrics["suite/success"] == 1.0
     assert metrics["suite/success_lo"] < 1.0 == metrics["suite/success_hi"]

@@ -32,6 +32,7 @@ from mulvprl.apps.run_dir import (
     register_resolvers,
     write_json_atomic,
 )
+from mulvprl.compare.runs import TRAINING_VARIANT, training_variant
 from mulvprl.control import (
     OUTCOMES,
     BatchPilot,
@@ -211,6 +212,7 @@ def run_flight(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
         "system": system,
         "data": cfg.world,
         "seed": int(cfg.seed),
+        TRAINING_VARIANT: flown_variant(cfg),
         "flight/outcome": record.outcome,
         **{f"flight/{k}": summary[k] for k in ("path_length_m", "time_s", "mean_speed_mps")},
         **{f"flight/{k}": summary[k] for k in ("progress_m", "min_clearance_m")},
@@ -221,6 +223,12 @@ def run_flight(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
 
 
 SUITE_FILES = ("manifest.json", "flights.jsonl", "scores.json", "suite.png")
+
+
+def flown_variant(cfg: DictConfig) -> str:
+    """The flown checkpoint's training overrides other than its seed ("" for the references), so
+    that mulvprl-compare keeps flights of differently trained models apart."""
+    return training_variant(Path(cfg.ckpt)) if cfg.policy == "model" and cfg.ckpt else ""
 
 
 def suite_data(name: str, manifest_hash: str, seeds: Sequence[int]) -> str:
@@ -352,6 +360,7 @@ def run_suite(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
         "system": system,
         "data": suite_data(str(cfg.suite), worlds["hash"], seeds),
         "seed": training_seed,
+        TRAINING_VARIANT: flown_variant(cfg),
         "suite/name": str(cfg.suite),
         "suite/hash": worlds["hash"],
         "suite/flight_seeds": ",".join(str(s) for s in seeds),

@@ -20,6 +20,8 @@ from mulvprl.errors import MulvprlError
 
 CONFIG_FILE = Path(".hydra") / "config.yaml"
 OVERRIDES_FILE = Path(".hydra") / "overrides.yaml"
+# metrics.json key of a flight run: the flown checkpoint's training variant (its run's overrides)
+TRAINING_VARIANT = "training_variant"
 HYDRA_FILE = Path(".hydra") / "hydra.yaml"
 METRICS_FILE = "metrics.json"
 DONE_FILE = "done.json"
@@ -137,7 +139,11 @@ def load_run(path: Path) -> Run | None:
         data_name = str(metrics.get("data", data_name))
         seed = _as_seed(metrics.get("seed", seed))
     stages = _stage_states(path, config.get("stages"))
-    return Run(path, system, data_name, seed, _variant(path), status, metrics, error, stages)
+    variant = _variant(path)
+    if metrics is not None and metrics.get(TRAINING_VARIANT):
+        # a flight: the flown checkpoint's training overrides tell its models apart too
+        variant = ",".join(v for v in (str(metrics[TRAINING_VARIANT]), variant) if v)
+    return Run(path, system, data_name, seed, variant, status, metrics, error, stages)
 
 
 def _load_yaml(path: Path) -> Any:
@@ -194,6 +200,15 @@ def _stage_states(path: Path, stages: Any) -> tuple[StageState, ...]:
         )
         for name in names
     )
+
+
+def training_variant(ckpt: Path) -> str:
+    """The variant of the training run that wrote `ckpt`: of the nearest folder above it with
+    Hydra's overrides (a DAgger round's checkpoint belongs to the run around the rounds)."""
+    for folder in Path(ckpt).resolve().parents:
+        if (folder / OVERRIDES_FILE).is_file():
+            return _variant(folder)
+    return ""
 
 
 def _variant(path: Path) -> str:
