@@ -15,6 +15,7 @@ BENCHMARKS = [
     "bench_memory_systems.py",  # the longest: every system's training step at paper sizes
     "bench_streaming.py",
     "bench_systems.py",
+    "bench_suite.py",
 ]
 
 if __name__ == "__main__":
