@@ -68,18 +68,12 @@ class Timed:
             self.calls += 1
 
 
-class Shadow:
+class Shadow(CameraPilots):
     """The model infers every frame (its cost), the expert of each flight flies (its length)."""
 
     def __init__(self, policy: StreamingPolicy, experts: Sequence[ExpertReference]) -> None:
-        self.policy, self.experts = policy, list(experts)
-
-    @property
-    def streams(self) -> int:
-        return self.policy.streams
-
-    def reset(self, streams: Sequence[int]) -> None:
-        self.policy.reset(streams)
+        super().__init__(policy)
+        self.experts = list(experts)
 
     def step(
         self, frames: Sequence[np.ndarray], poses: Sequence[Pose], streams: Sequence[int]
