@@ -13,7 +13,7 @@ Changes to a command, each listed in the test's id or skip reason:
 - placeholders filled in: `RUN`, `CKPT`, `A.ckpt`, `B.ckpt`, `my_flight.mp4`;
 - `debug=smoke` appended to training commands that would train at full length (every
   `mulvprl-train` with overrides but no `debug=`), `limits.max_time_s=20` to the flight sweep and
-  `hydra.sweeper.n_trials=2` to hyperparameter searches.
+  `hydra.sweeper.n_trials=2 trainer.limit_val_batches=null` to hyperparameter searches.
 """
 
 from __future__ import annotations
@@ -101,7 +101,9 @@ def as_run(command: str) -> str:
     if command.startswith("mulvprl-fly -m"):
         command += " limits.max_time_s=20"
     if "hparams_search=" in command:
-        command += " hydra.sweeper.n_trials=2"
+        # two trials; every validation batch, since smoke's first two hold collision frames only
+        # and a search may optimise a steering metric
+        command += " hydra.sweeper.n_trials=2 trainer.limit_val_batches=null"
     return command
 
 
