@@ -14,7 +14,9 @@ collision_label: distance  # distance: ahead < collision_threshold_m | ttc: ahea
 collision_threshold_m: 1.0
 ttc_s: 2.5
 flight_speed_mps: null     # ttc at this speed; null: at each frame's recorded speed
-free_view_share: 0.0       # collision experiments flown along the free space (mostly label 0)
+# 0.3 since the held-out suite's lever screen (docs/flight.md): without free views the models read
+# long free views as collisions and halted; RecorderOptions' own 0.0 records the pre-lever bytes.
+free_view_share: 0.3       # collision experiments flown along the free space (mostly label 0)
 randomise: false           # true (every factor), false, or {brightness: 0.3, textures: true, ...}
 apply_to: [training, validation]  # the splits free views and randomisation vary
 

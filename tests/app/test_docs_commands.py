@@ -26,8 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
-
-from mulvprl.sim import RecorderOptions
+from shared import compose_config
 
 REPO = Path(__file__).resolve().parents[2]
 DOCUMENTS = [REPO / "README.md", *sorted((REPO / "docs").glob("*.md"))]
@@ -44,7 +43,7 @@ SKIPS = [
         "the paper protocol (hours); tests/app/test_paper.py runs it at a tiny budget",
     ),
 ]
-QUICK_DATA = RecorderOptions(width=64, height=48).folder_name  # debug=quick's dataset
+QUICK_DATA = Path(compose_config("debug=quick").data.root).name  # debug=quick's dataset
 FOOTAGE = f"outputs/datasets/sim/{QUICK_DATA}/testing/steer001/images"
 PLACEHOLDERS = {
     "ckpt=RUN/": f"ckpt={RUN}/",

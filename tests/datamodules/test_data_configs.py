@@ -39,35 +39,38 @@ def test_each_dataset_config_instantiates_its_preprocessing(
 
 def test_sim_root_names_scale_seed_size_and_the_options_key(tmp_path: Path) -> None:
     cfg = _compose("sim", tmp_path, width=108, height=80, simulate={"scale": "tiny"})
-    key = RecorderOptions(scale="tiny", width=108, height=80).key
-    assert cfg.data.root == str(tmp_path / "d" / "sim" / f"tiny-s0-108x80-{key}")
+    options = RecorderOptions(scale="tiny", width=108, height=80, free_view_share=0.3)
+    assert cfg.data.root == str(tmp_path / "d" / "sim" / f"tiny-s0-108x80-{options.key}")
     assert instantiate(cfg.data).image_size == (80, 108)
-    assert instantiate(cfg.data).recorder_options == RecorderOptions(
-        scale="tiny", width=108, height=80
-    )
+    assert instantiate(cfg.data).recorder_options == options
+
+
+# The configs' recorder defaults: the recorder's own (the pre-lever bytes) but for free views,
+# on since the held-out suite's lever screen (docs/flight.md).
+CONFIG_DEFAULTS = RecorderOptions(free_view_share=0.3)
 
 
 def test_sim_config_holds_every_recorder_option_at_its_default(tmp_path: Path) -> None:
-    """data.simulate and mulvprl-simulate take the same options; their defaults are today's."""
+    """data.simulate and mulvprl-simulate take the same options with the same defaults."""
     simulate = OmegaConf.to_container(OmegaConf.load(CONF / "sim.yaml").simulate)
     app = OmegaConf.to_container(OmegaConf.load(CONF.parent / "simulate.yaml"))
     defaults = RecorderOptions().as_dict()
     assert set(simulate) == set(defaults) - {"width", "height"}
     assert (
-        RecorderOptions.from_mapping({**simulate, "width": 324, "height": 244}) == RecorderOptions()
+        RecorderOptions.from_mapping({**simulate, "width": 324, "height": 244}) == CONFIG_DEFAULTS
     )
     app_options = {
         k: v
         for k, v in app.items()
         if k not in ("out", "overwrite", "progress", "pictures", "defaults", "hydra")
     }
-    assert RecorderOptions.from_mapping(app_options) == RecorderOptions()
+    assert RecorderOptions.from_mapping(app_options) == CONFIG_DEFAULTS
 
 
 @pytest.mark.parametrize(
     "override",
     [
-        "data.simulate.free_view_share=0.3",
+        "data.simulate.free_view_share=0.0",
         "data.simulate.collision_label=ttc",
         "data.simulate.randomise=true",
         "data.simulate.randomise={brightness:0.3}",
