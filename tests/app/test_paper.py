@@ -13,8 +13,9 @@ from shared import TINY_SIZE
 
 from mulvprl.apps.loggers import run_tags
 from mulvprl.apps.paper import SYSTEMS, data_choice, parse_args, train_commands
-from mulvprl.compare import load_run
+from mulvprl.compare import find_runs, load_run
 from mulvprl.compare.frames import predictions_file
+from mulvprl.compare.table7 import BEGIN, END
 
 
 def commands(*argv: str) -> list[list[str]]:
@@ -114,3 +115,47 @@ def test_protocol_end_to_end_at_a_tiny_budget_and_resumes(
         len(record["sessions"]) == 2
         and "over 2 session(s)" in (tmp_path / "RESULTS.md").read_text()
     )
+
+
+@pytest.mark.slow
+def test_fly_flies_every_run_lends_mulvprls_collision_head_and_writes_table7(
+    tiny_sim_root: Path, tmp_path: Path
+) -> None:
+    doc = tmp_path / "flight.md"
+    doc.write_text(f"# Flying\n{BEGIN}\n{END}\nthe rest\n")
+    command = [
+        sys.executable, "-m", "mulvprl.apps.paper",
+        "--systems", "nvidia_cnn_sl", "mulvprl", "mulvprl_no_reg_mlp", "--seeds", "0",
+        "--mirror-systems", "--threads", "1", "--bootstrap", "50",
+        "--fly", "--suite", "heldout_small", "--flight-doc", str(doc),
+        "--out", str(tmp_path / "paper"), "--results", str(tmp_path / "RESULTS.md"),
+        f"data.root={tiny_sim_root}", "data.simulate=null", "data.batch_size=8",
+        f"data.width={TINY_SIZE[0]}", f"data.height={TINY_SIZE[1]}",
+        "trainer.max_steps=2", "~callbacks.progress_bar", "trainer.accelerator=cpu",
+    ]  # fmt: skip
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "WANDB_MODE": "offline", "WANDB_SILENT": "true"}
+    first = subprocess.run(command, capture_output=True, text=True, env=env, timeout=900)
+    assert first.returncode == 0, first.stderr[-3000:]
+    flights = tmp_path / "paper" / "flights"
+    mulvprl_ckpt = load_run(next((tmp_path / "paper" / "runs" / "mulvprl").glob("sim/*"))).metrics[
+        "checkpoints"
+    ]["head"]
+    manifest = json.loads((flights / "nvidia_cnn_sl" / "seed=0" / "manifest.json").read_text())
+    assert manifest["coll_ckpt"] == mulvprl_ckpt and manifest["suite"] == "heldout_small"
+    assert (
+        json.loads((flights / "mulvprl" / "seed=0" / "manifest.json").read_text())["coll_ckpt"]
+        is None
+    )
+    section = doc.read_text().split(BEGIN)[1].split(END)[0]
+    assert "| mulvprl | 1 | 0 |" in section and "| nvidia_cnn_sl+mulvprl_coll | 1 | 0 |" in section
+    assert "- mulvprl_no_reg_mlp seed 0: " in section and "no steering head" in section
+    assert doc.read_text().startswith("# Flying\n") and doc.read_text().endswith("the rest\n")
+    assert (tmp_path / "paper" / "table7.md").read_text().strip() == section.strip()
+    flown, _ = find_runs([flights])  # what mulvprl-compare reads
+    assert sorted(r.system for r in flown) == ["mulvprl", "nvidia_cnn_sl+mulvprl_coll"]
+    assert all(r.metrics["suite/flights"] == 5 for r in flown)
+
+    stamps = {p: p.stat().st_mtime_ns for p in flights.rglob("metrics.json")}
+    again = subprocess.run(command, capture_output=True, text=True, env=env, timeout=900)
+    assert again.returncode == 0, again.stderr[-3000:]
+    assert {p: p.stat().st_mtime_ns for p in flights.rglob("metrics.json")} == stamps

@@ -2,10 +2,11 @@
 
 Every system × every seed through one `mulvprl-train --multirun` with the protocol preset
 (conf/protocol/), then the Table 6 runs (mirrored training data), then per-frame test predictions
-of every finished run (mulvprl-eval's predictions.csv), then docs/RESULTS.md. Each phase skips
-what is done, so rerunning the command after an interruption continues where it stopped, in a
-later session if need be. Plain argparse: the words after the options are mulvprl-train
-overrides (`data=hdin data.root=...`, `launcher=slurm`, `trainer.max_steps=...`).
+of every finished run (mulvprl-eval's predictions.csv), then docs/RESULTS.md; with `--fly`, every
+finished run's policy flown through the held-out suite and the Table 7 analogue (docs/flight.md).
+Each phase skips what is done, so rerunning the command after an interruption continues where it
+stopped, in a later session if need be. Plain argparse: the words after the options are
+mulvprl-train overrides (`data=hdin data.root=...`, `launcher=slurm`, `trainer.max_steps=...`).
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import subprocess
 import sys
 import time
@@ -25,10 +27,19 @@ from hydra import compose, initialize_config_module
 from omegaconf import OmegaConf
 
 from mulvprl.apps.eval import run_eval
-from mulvprl.apps.run_dir import write_json_atomic
+from mulvprl.apps.fly import run_suite
+from mulvprl.apps.run_dir import METRICS_FILE, write_json_atomic
 from mulvprl.compare import find_runs
 from mulvprl.compare.frames import predictions_file
-from mulvprl.compare.results import MIRROR_OVERRIDE, MIRROR_SYSTEMS, ProtocolInfo, write_results
+from mulvprl.compare.results import (
+    MIRROR_OVERRIDE,
+    MIRROR_SYSTEMS,
+    ProtocolInfo,
+    is_mirrored,
+    write_results,
+)
+from mulvprl.compare.runs import FINISHED
+from mulvprl.compare.table7 import load_suite_run, paper_table7, replace_between_markers, table7
 from mulvprl.conf import __file__ as conf_init
 from mulvprl.errors import MulvprlError, exit_on_user_error
 
@@ -71,6 +82,20 @@ def parse_args(argv: list[str] | None = None) -> tuple[argparse.Namespace, list[
     )
     parser.add_argument("--bootstrap", type=int, default=2000, help="bootstrap replicates")
     parser.add_argument("--report-only", action="store_true", help="no training: evaluate, write")
+    parser.add_argument(
+        "--fly",
+        action="store_true",
+        help="also fly every finished Tables 2-4 run through the held-out suite and write the "
+        "Table 7 analogue (OUT/table7.md; data=sim: also docs/flight.md)",
+    )
+    parser.add_argument("--suite", default="heldout", help="the suite --fly flies")
+    parser.add_argument("--flight-seeds", nargs="+", type=int, default=[0], metavar="SEED")
+    parser.add_argument(
+        "--flight-doc",
+        type=Path,
+        help="the document whose marked section --fly rewrites (default: docs/flight.md on "
+        "data=sim, none otherwise)",
+    )
     parser.add_argument("--dry-run", action="store_true", help="print the commands, run nothing")
     return parser.parse_known_args(argv)
 
@@ -134,6 +159,92 @@ def evaluate_runs(runs_root: Path) -> list[Path]:
         run_eval(cfg)
         written.append(path)
     return written
+
+
+def _final_checkpoint(run) -> Path:
+    return Path(run.metrics["checkpoints"][run.stages[-1].name])
+
+
+def fly_runs(
+    runs_root: Path,
+    flights_root: Path,
+    suite: str,
+    flight_seeds: list[int],
+    threads: int,
+    coll_system: str = "mulvprl",
+) -> tuple[list[Path], dict[str, str]]:
+    """Fly the final checkpoint of every finished Tables 2-4 run (not Table 6's mirrored ones)
+    through `suite`, with mulvprl-fly's defaults, into FLIGHTS/<system>/seed=<s>; a folder with
+    metrics.json is done and kept. A system without a collision head flies with the collision
+    head of `coll_system`'s run of the same seed, as the paper flew its steering-only baselines
+    with MulVPRL's. Returns the suite run folders, and per run that cannot fly, why."""
+    if not runs_root.is_dir():
+        return [], {}
+    runs, _ = find_runs([runs_root])
+    finished = [r for r in runs if r.status == FINISHED and not is_mirrored(r)]
+    lenders = {r.seed: r for r in finished if r.system == coll_system}
+    folders: list[Path] = []
+    cannot: dict[str, str] = {}
+    for run in sorted(finished, key=lambda r: (r.system, r.seed if r.seed is not None else -1)):
+        name = f"{run.system} seed {run.seed}"
+        coll_ckpt = None
+        if "test/coll_acc" not in run.metrics:
+            lender = lenders.get(run.seed)
+            if lender is None:
+                cannot[name] = f"no collision head, and no finished {coll_system} run of its seed"
+                continue
+            coll_ckpt = _final_checkpoint(lender)
+        folder = flights_root / run.system / f"seed={run.seed}"
+        if not (folder / METRICS_FILE).is_file():
+            with initialize_config_module(version_base="1.3", config_module="mulvprl.conf"):
+                seeds = ",".join(map(str, flight_seeds))
+                cfg = compose("fly", [f"suite={suite}", f"flight_seeds=[{seeds}]"])
+            # Set after composing: run folders' names hold '=' and ',' (Hydra override syntax).
+            OmegaConf.update(cfg, "ckpt", str(_final_checkpoint(run)))
+            OmegaConf.update(cfg, "coll_ckpt", None if coll_ckpt is None else str(coll_ckpt))
+            OmegaConf.update(cfg, "threads", threads)
+            # Hydra's record of the flight, so that mulvprl-compare finds it as a run
+            (folder / ".hydra").mkdir(parents=True, exist_ok=True)
+            OmegaConf.save(cfg, folder / ".hydra" / "config.yaml")
+            try:
+                run_suite(cfg, folder)
+            except MulvprlError as error:
+                shutil.rmtree(folder)  # no half-written flight for mulvprl-compare to list
+                cannot[name] = str(error)
+                continue
+            print(f"mulvprl-paper: flew {name} through {suite} -> {folder}", flush=True)
+        folders.append(folder)
+    return folders, cannot
+
+
+def write_table7(
+    folders: list[Path], cannot: dict[str, str], out: Path, doc: Path | None, systems: list[str]
+) -> str:
+    """OUT/table7.md (and the marked section of `doc`): the Table 7 analogue and the paper's."""
+    runs = [load_suite_run(folder) for folder in folders]
+    lines = [
+        f"Written by `mulvprl-paper --fly` from {len(runs)} suite runs in `{out / 'flights'}`: "
+        "each finished Tables 2–4 run's final checkpoint flown once per flight seed through "
+        "every world of the suite with mulvprl-fly's defaults (the authors' controller, "
+        "V_max 0.2 m/s everywhere). `+mulvprl_coll`: a steering-only system whose speed the "
+        "same seed's MulVPRL collision head sets, as the paper flew them. corridor1/2: "
+        "flights that reached the end (within 2 m) and the path flown, mean ± sd over "
+        "training seeds; routes, rooms/offices/dead end, suite: success rates per training "
+        "seed, mean ± sd.",
+        "",
+        *(table7(runs, systems) if runs else ["No suite run yet."]),
+        "",
+        "The paper's Table 7 (real corridors, Corridor 2 at V_max 0.3 m/s):",
+        "",
+        *paper_table7(),
+    ]
+    if cannot:
+        lines += ["", "Not flown:", *(f"- {name}: {why}" for name, why in sorted(cannot.items()))]
+    text = "\n".join(lines) + "\n"
+    (out / "table7.md").write_text(text)
+    if doc is not None:
+        replace_between_markers(doc, text)
+    return text
 
 
 def protocol_settings(protocol: str, overrides: list[str]) -> dict:
@@ -223,7 +334,15 @@ def run(argv: list[str] | None = None) -> None:
             systems_bench=read_json(SYSTEMS_BENCH),
             n_boot=args.bootstrap,
         )
-    print(f"mulvprl-paper: wrote {results} ({len(text.splitlines())} lines)")
+        print(f"mulvprl-paper: wrote {results} ({len(text.splitlines())} lines)")
+        if args.fly:
+            folders, cannot = fly_runs(
+                out / "runs", out / "flights", args.suite, args.flight_seeds, args.threads
+            )
+            tick()
+            doc = args.flight_doc or (Path("docs") / "flight.md" if data == "sim" else None)
+            write_table7(folders, cannot, out, doc, args.systems)
+            print(f"mulvprl-paper: wrote {out / 'table7.md'}" + (f" and {doc}" if doc else ""))
     if failed:
         raise MulvprlError(f"{failed} training multirun(s) had failed jobs (listed above)")
 
