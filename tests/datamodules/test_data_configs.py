@@ -1,3 +1,4 @@
+from dataclasses import fields
 from pathlib import Path
 
 import pytest
@@ -54,8 +55,7 @@ def test_sim_config_holds_every_recorder_option_at_its_default(tmp_path: Path) -
     """data.simulate and mulvprl-simulate take the same options with the same defaults."""
     simulate = OmegaConf.to_container(OmegaConf.load(CONF / "sim.yaml").simulate)
     app = OmegaConf.to_container(OmegaConf.load(CONF.parent / "simulate.yaml"))
-    defaults = RecorderOptions().as_dict()
-    assert set(simulate) == set(defaults) - {"width", "height"}
+    assert set(simulate) == {f.name for f in fields(RecorderOptions)} - {"width", "height"}
     assert (
         RecorderOptions.from_mapping({**simulate, "width": 324, "height": 244}) == CONFIG_DEFAULTS
     )

@@ -12,6 +12,7 @@ from mulvprl.sim import (
     CollisionRule,
     Pose,
     RecorderOptions,
+    dataset_worlds,
     distance_ahead,
     fly_free_view,
     generate_world,
@@ -226,3 +227,28 @@ def test_width_and_clutter_change_procedural_worlds_only_when_asked(kind):
     # the centreline stays clear for the expert: the boxes keep 0.45 m from it
     path = cluttered.point_at(np.linspace(0.0, cluttered.length, 200))
     assert cluttered.clearance(path).min() >= min(0.45, plain.clearance(path).min()) - 1e-9
+
+
+# -- the mix of world kinds --------------------------------------------------------------------
+def test_world_mix_draws_the_kinds_asked_in_the_varied_splits_only():
+    def kinds(options: RecorderOptions) -> dict[str, list[str]]:
+        worlds = dataset_worlds(options.scale, options.seed, options)
+        return {split: [w.name.split("-")[-1] for w in worlds[split]] for split in SPLITS}
+
+    small = {"scale": "small", "seed": 0}
+    default = kinds(RecorderOptions.from_mapping(small))
+    offices = kinds(RecorderOptions.from_mapping({**small, "world_mix": [0, 0, 1]}))
+    assert set(default["training"]) == {"corridor", "rooms", "office"}
+    assert offices["training"] == ["office"] * len(default["training"])
+    assert offices["testing"] == default["testing"]  # named worlds; testing is not in apply_to
+    assert offices["validation"] == ["office"] * len(default["validation"])
+    kept = kinds(RecorderOptions.from_mapping({**small, "world_mix": [0, 0, 1], "apply_to": []}))
+    assert kept == default
+
+
+def test_world_mix_records_those_worlds(tmp_path):
+    root = _record(tmp_path / "offices", world_mix=[0.0, 0.0, 1.0])
+    worlds = {_meta(e)["world"] for e in _experiments(root, "training")}
+    assert worlds and all(w.endswith("-office") for w in worlds)
+    recording = json.loads((root / "recording.json").read_text())
+    assert recording["options"]["world_mix"] == [0.0, 0.0, 1.0]

@@ -22,6 +22,7 @@ OTHER = {
     "flight_speed_mps": 0.2,
     "free_view_share": 0.3,
     "apply_to": ["training"],
+    "world_mix": [0.2, 0.3, 0.5],
 }
 OTHER_FACTOR = {
     "textures": True,
@@ -58,6 +59,9 @@ def test_equal_data_give_equal_keys() -> None:
     assert RecorderOptions.from_mapping({"randomise": {}}).key == default
     assert RecorderOptions.from_mapping({"randomise": {"brightness": 0.0}}).key == default
     assert RecorderOptions.from_mapping({"apply_to": ["validation", "training"]}).key == default
+    assert RecorderOptions.from_mapping({"world_mix": [0.5, 0.35, 0.15]}).key == default
+    assert "world_mix" not in RecorderOptions().as_dict()  # added later: keys stay as they were
+    assert RecorderOptions(world_mix=(0.0, 0.0, 1.0)).as_dict()["world_mix"] == [0.0, 0.0, 1.0]
     assert RecorderOptions.from_mapping({"randomise": True}).randomise == RANDOMISE_ALL
     # the key is a pure function of the options: written down here, it must never drift
     assert RecorderOptions(width=128, height=96).folder_name == "small-s0-128x96-a7bafc6a"
@@ -74,6 +78,8 @@ def test_equal_data_give_equal_keys() -> None:
         ({"flight_speed_mps": "fast"}, r"sim\.flight_speed_mps='fast': expected a number"),
         ({"free_view_share": 1.5}, r"sim\.free_view_share=1.5: expected a number in \[0.0, 1.0\]"),
         ({"apply_to": "training"}, r"sim\.apply_to='training': expected a list of splits"),
+        ({"world_mix": [0.5, 0.5]}, r"sim\.world_mix=\[0.5, 0.5\]: expected 3 shares >= 0"),
+        ({"world_mix": [0.6, 0.6, -0.2]}, r"sim\.world_mix=.*summing to 1"),
         ({"apply_to": ["train"]}, r"sim\.apply_to=\['train'\]: expected a list of splits"),
         ({"randomise": "yes"}, r"sim\.randomise='yes': expected true, false or a mapping"),
         ({"randomise": {"fog": 1}}, r"sim\.randomise\.fog: not a randomisation factor"),

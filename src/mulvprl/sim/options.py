@@ -22,6 +22,8 @@ RECORDING_FILE = "recording.json"
 SCALE_NAMES = ("tiny", "small", "paper")
 IMAGE_FORMATS = ("jpg", "png")
 COLLISION_LABELS = ("distance", "ttc")
+# The shares of corridor, rooms and office among the procedural worlds (sim.worlds.WORLD_KINDS).
+WORLD_MIX = (0.5, 0.35, 0.15)
 
 
 @dataclass(frozen=True)
@@ -92,9 +94,10 @@ class RecorderOptions:
     `collision_threshold_m`; `ttc` where the time to contact, distance ahead / forward speed, is
     under `ttc_s` — at the frame's recorded speed, or at `flight_speed_mps` when set.
     `free_view_share` of the collision experiments are expert flights along the free space,
-    labelled by the same rule. `free_view_share` and `randomise` vary the splits in `apply_to`
-    only (by default not `testing`, whose frames stay the benchmark's); the label rule holds in
-    every split.
+    labelled by the same rule. `world_mix` gives the shares of corridor, rooms and office among
+    the procedural worlds. `free_view_share`, `randomise` and `world_mix` vary the splits in
+    `apply_to` only (by default not `testing`, whose frames stay the benchmark's); the label rule
+    holds in every split.
     """
 
     scale: str = "small"
@@ -109,6 +112,7 @@ class RecorderOptions:
     free_view_share: float = 0.0
     randomise: Randomise = field(default_factory=Randomise)
     apply_to: tuple[str, ...] = tuple(s for s in SPLITS if s != TESTING)
+    world_mix: tuple[float, float, float] = WORLD_MIX
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, Any], where: str = "") -> RecorderOptions:
@@ -133,6 +137,7 @@ class RecorderOptions:
             free_view_share=_number(v, "free_view_share", (0.0, 1.0), where),
             randomise=_randomise(v.get("randomise", False), f"{where}randomise"),
             apply_to=_splits(v, "apply_to", where),
+            world_mix=_mix(v, "world_mix", where),
         )
         return options
 
@@ -140,6 +145,10 @@ class RecorderOptions:
         """Every option, JSON-ready (what `recording.json` holds and the key hashes)."""
         d = asdict(self)
         d["apply_to"] = list(self.apply_to)
+        d["world_mix"] = list(self.world_mix)
+        for key, default in LATER_OPTIONS.items():  # so that earlier datasets keep their keys
+            if d[key] == list(default):
+                del d[key]
         return d
 
     @property
@@ -159,6 +168,11 @@ class RecorderOptions:
         diff = differences(RecorderOptions().as_dict(), self.as_dict(), keep="new")
         named = ("scale", "seed", "width", "height", "image_format")
         return {k: v for k, v in diff.items() if k not in named}
+
+
+# Options added after datasets were keyed by their options: left out of the key (and of
+# recording.json) at their default, so that every earlier dataset keeps its folder.
+LATER_OPTIONS: dict[str, Any] = {"world_mix": WORLD_MIX}
 
 
 def differences(old: Mapping, new: Mapping, keep: str = "both") -> dict[str, Any]:
@@ -256,6 +270,17 @@ def _splits(v: Mapping, key: str, where: str) -> tuple[str, ...]:
     if isinstance(value, str) or not isinstance(value, Sequence) or not set(value) <= set(SPLITS):
         raise MulvprlError(f"{where}{key}={value!r}: expected a list of splits out of {SPLITS}")
     return tuple(s for s in SPLITS if s in value)  # a set: order and repeats do not matter
+
+
+def _mix(v: Mapping, key: str, where: str) -> tuple[float, float, float]:
+    value = _value(v, key)
+    ok = not isinstance(value, str) and isinstance(value, Sequence) and len(value) == 3
+    ok = ok and all(isinstance(x, int | float) and not isinstance(x, bool) for x in value)
+    if not ok or min(value) < 0 or abs(sum(value) - 1.0) > 1e-6:
+        raise MulvprlError(
+            f"{where}{key}={value!r}: expected 3 shares >= 0 (corridor, rooms, office) summing to 1"
+        )
+    return (float(value[0]), float(value[1]), float(value[2]))
 
 
 def _randomise(value: Any, where: str) -> Randomise:

@@ -17,7 +17,7 @@ from mulvprl.errors import MulvprlError
 from mulvprl.sim.camera import Camera
 from mulvprl.sim.dynamics import CAMERA_RATE_HZ, Pose
 from mulvprl.sim.flights import CollisionRule, Flight, fly_collision, fly_free_view, fly_steering
-from mulvprl.sim.options import Randomise, RecorderOptions, write_recording
+from mulvprl.sim.options import WORLD_MIX, Randomise, RecorderOptions, write_recording
 from mulvprl.sim.pictures import contact_sheet, draw_map
 from mulvprl.sim.randomise import BASE_NOISE_STD, vary_view, world_variation
 from mulvprl.sim.world import World
@@ -141,9 +141,11 @@ def _split_worlds(
     seq: np.random.SeedSequence,
     randomise: Randomise,
     vary_seq: np.random.SeedSequence,
+    mix: tuple[float, float, float] = WORLD_MIX,
 ) -> tuple[list, list]:
-    """(steering worlds, collision worlds): named ones for testing, fresh ones otherwise; the
-    per-world factors of `randomise` draw from `vary_seq`, one child per world."""
+    """(steering worlds, collision worlds): named ones for testing, fresh ones otherwise, of the
+    kinds drawn with the shares `mix`; the per-world factors of `randomise` draw from
+    `vary_seq`, one child per world."""
     if split == TESTING:
         return [named_world(n) for n in TEST_STEERING_WORLDS], [
             named_world(n) for n in TEST_COLLISION_WORLDS
@@ -153,7 +155,7 @@ def _split_worlds(
         zip(seq.spawn(plan.n_worlds), vary_seq.spawn(plan.n_worlds), strict=True)
     ):
         rng = np.random.default_rng(child)
-        kind = str(rng.choice(WORLD_KINDS, p=[0.5, 0.35, 0.15]))
+        kind = str(rng.choice(WORLD_KINDS, p=list(mix)))
         extra: dict = {}
         if randomise.per_world:
             scale, clutter_rng = world_variation(np.random.default_rng(vary), randomise)
@@ -171,8 +173,9 @@ def dataset_worlds(
     scale: str, seed: int, options: RecorderOptions | None = None
 ) -> dict[str, tuple[World, ...]]:
     """Per split the worlds `record_dataset(scale=scale, seed=seed)` flies, without recording;
-    with `options`, those of `record_dataset(options=options)` (its scale and seed, and widths
-    and clutter of `options.randomise` in the splits of `options.apply_to`).
+    with `options`, those of `record_dataset(options=options)` (its scale and seed, and the
+    `world_mix` and the widths and clutter of `options.randomise` in the splits of
+    `options.apply_to`).
 
     The same streams as the recording draw them, so held-out worlds can be checked against
     every dataset a seed can produce (`mulvprl.sim.suite.dataset_fingerprints`).
@@ -182,9 +185,11 @@ def dataset_worlds(
         options = RecorderOptions(scale=scale, seed=seed)
     worlds = {}
     for split, streams in _split_streams(options.seed).items():
-        randomise = options.randomise if split in options.apply_to else Randomise()
+        varied = split in options.apply_to
+        randomise = options.randomise if varied else Randomise()
+        mix = options.world_mix if varied else WORLD_MIX
         plan = SCALES[options.scale][split]
-        steer, coll = _split_worlds(split, plan, streams[0], randomise, streams[4])
+        steer, coll = _split_worlds(split, plan, streams[0], randomise, streams[4], mix)
         worlds[split] = tuple({id(w): w for w in steer + coll}.values())
     return worlds
 
@@ -320,7 +325,10 @@ def _record_split(
     free_share = options.free_view_share if varied else 0.0
     view_rng, free_rng = np.random.default_rng(view_seq), np.random.default_rng(free_seq)
     rule = _rule(options)
-    steer_worlds, coll_worlds = _split_worlds(split, plan, world_seq, randomise, world_lever_seq)
+    mix = options.world_mix if varied else WORLD_MIX
+    steer_worlds, coll_worlds = _split_worlds(
+        split, plan, world_seq, randomise, world_lever_seq, mix
+    )
     clock = np.random.default_rng(time_seq)
     t0 = FIRST_TIMESTAMP_NS + int(clock.integers(0, 10**16))
     counts = {"steering": [0, 0], "collision": [0, 0]}
