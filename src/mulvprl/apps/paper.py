@@ -29,7 +29,7 @@ from omegaconf import OmegaConf
 from mulvprl.apps.eval import run_eval
 from mulvprl.apps.fly import run_suite
 from mulvprl.apps.run_dir import METRICS_FILE, write_json_atomic
-from mulvprl.compare import find_runs
+from mulvprl.compare import Run, find_runs
 from mulvprl.compare.frames import predictions_file
 from mulvprl.compare.results import (
     MIRROR_OVERRIDE,
@@ -161,8 +161,16 @@ def evaluate_runs(runs_root: Path) -> list[Path]:
     return written
 
 
-def _final_checkpoint(run) -> Path:
+def _final_checkpoint(run: Run) -> Path:
     return Path(run.metrics["checkpoints"][run.stages[-1].name])
+
+
+def _shown(path: Path) -> str:
+    """`path` relative to the working directory where it lies below it (for the docs)."""
+    try:
+        return str(path.resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(path)
 
 
 def fly_runs(
@@ -223,13 +231,14 @@ def write_table7(
     """OUT/table7.md (and the marked section of `doc`): the Table 7 analogue and the paper's."""
     runs = [load_suite_run(folder) for folder in folders]
     lines = [
-        f"Written by `mulvprl-paper --fly` from {len(runs)} suite runs in `{out / 'flights'}`: "
+        f"Written by `mulvprl-paper --fly` from {len(runs)} suite runs in "
+        f"`{_shown(out / 'flights')}`: "
         "each finished Tables 2–4 run's final checkpoint flown once per flight seed through "
         "every world of the suite with mulvprl-fly's defaults (the authors' controller, "
         "V_max 0.2 m/s everywhere). `+mulvprl_coll`: a steering-only system whose speed the "
         "same seed's MulVPRL collision head sets, as the paper flew them. corridor1/2: "
         "flights that reached the end (within 2 m) and the path flown, mean ± sd over "
-        "training seeds; routes, rooms/offices/dead end, suite: success rates per training "
+        "the flights; routes, rooms/offices/dead end, suite: success rates per training "
         "seed, mean ± sd.",
         "",
         *(table7(runs, systems) if runs else ["No suite run yet."]),

@@ -41,9 +41,9 @@ class SuiteRun:
     suite_hash: str
     flights: tuple[dict[str, Any], ...]
 
-    def world(self, name: str) -> dict[str, Any] | None:
-        rows = [f for f in self.flights if f["world"] == name]
-        return rows[0] if rows else None
+    def world(self, name: str) -> list[dict[str, Any]]:
+        """The flights of world `name`, one per flight seed."""
+        return [f for f in self.flights if f["world"] == name]
 
     def share(self, kinds: Sequence[str] | None = None, scoring: str | None = None) -> float:
         rows = [
@@ -83,8 +83,7 @@ def _mean_sd(values: Sequence[float], fmt: str = "{:.2f}") -> str:
 
 
 def _corridor(runs: Sequence[SuiteRun], name: str) -> str:
-    flights = [r.world(name) for r in runs]
-    flights = [f for f in flights if f is not None]
+    flights = [f for r in runs for f in r.world(name)]
     if not flights:
         return "–"
     reached = sum(f["outcome"] == "reached_end" for f in flights)
