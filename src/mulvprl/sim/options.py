@@ -16,14 +16,13 @@ from pathlib import Path
 from typing import Any
 
 from mulvprl.errors import MulvprlError
+from mulvprl.sim.worlds import WORLD_MIX
 from mulvprl.tasks import SPLITS, TESTING
 
 RECORDING_FILE = "recording.json"
 SCALE_NAMES = ("tiny", "small", "paper")
 IMAGE_FORMATS = ("jpg", "png")
 COLLISION_LABELS = ("distance", "ttc")
-# The shares of corridor, rooms and office among the procedural worlds (sim.worlds.WORLD_KINDS).
-WORLD_MIX = (0.5, 0.35, 0.15)
 
 
 @dataclass(frozen=True)

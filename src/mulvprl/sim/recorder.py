@@ -17,11 +17,11 @@ from mulvprl.errors import MulvprlError
 from mulvprl.sim.camera import Camera
 from mulvprl.sim.dynamics import CAMERA_RATE_HZ, Pose
 from mulvprl.sim.flights import CollisionRule, Flight, fly_collision, fly_free_view, fly_steering
-from mulvprl.sim.options import WORLD_MIX, Randomise, RecorderOptions, write_recording
+from mulvprl.sim.options import Randomise, RecorderOptions, write_recording
 from mulvprl.sim.pictures import contact_sheet, draw_map
 from mulvprl.sim.randomise import BASE_NOISE_STD, vary_view, world_variation
 from mulvprl.sim.world import World
-from mulvprl.sim.worlds import WORLD_KINDS, generate_world, named_world
+from mulvprl.sim.worlds import WORLD_KINDS, WORLD_MIX, generate_world, named_world
 from mulvprl.tasks import COLL_FILE, SPLITS, STEER_FILE, TESTING, TRAINING, VALIDATION
 
 TEST_STEERING_WORLDS = ("corridor1", "corridor2")

@@ -14,6 +14,7 @@ from mulvprl.sim.world import World
 
 NAMED_WORLDS: tuple[str, ...] = ("corridor1", "corridor2", "deadend", "office")
 WORLD_KINDS: tuple[str, ...] = ("corridor", "rooms", "office")  # what the recorder draws from
+WORLD_MIX = (0.5, 0.35, 0.15)  # their shares by default (the recorder's `world_mix`)
 ROUTE = "route"  # a corridor with turns and S-bends only: the held-out suite's arrival worlds
 _D = math.radians
 _END_ROOM = 1.0  # metres of corridor beyond the end of the centreline, closed by a wall
@@ -354,7 +355,7 @@ def generate_world(
     the chance that each straight corridor piece (each office wall) gets a box against a wall,
     drawn from `clutter_rng` so that the rest of the world is drawn as without it."""
     if kind is None:
-        kind = str(rng.choice(WORLD_KINDS, p=[0.5, 0.35, 0.15]))
+        kind = str(rng.choice(WORLD_KINDS, p=list(WORLD_MIX)))
     if kind not in (*WORLD_KINDS, ROUTE):
         raise MulvprlError(f"kind={kind!r}: expected one of {', '.join((*WORLD_KINDS, ROUTE))}")
     name = name or f"{kind}-{int(rng.integers(1 << 32)):08x}"
