@@ -127,7 +127,7 @@ def test_fly_flies_every_run_lends_mulvprls_collision_head_and_writes_table7(
         sys.executable, "-m", "mulvprl.apps.paper",
         "--systems", "nvidia_cnn_sl", "mulvprl", "mulvprl_no_reg_mlp", "--seeds", "0",
         "--mirror-systems", "--threads", "1", "--bootstrap", "50",
-        "--fly", "--suite", "heldout_small", "--flight-doc", str(doc),
+        "--fly", "--fly-jobs", "2", "--suite", "heldout_small", "--flight-doc", str(doc),
         "--out", str(tmp_path / "paper"), "--results", str(tmp_path / "RESULTS.md"),
         f"data.root={tiny_sim_root}", "data.simulate=null", "data.batch_size=8",
         f"data.width={TINY_SIZE[0]}", f"data.height={TINY_SIZE[1]}",

@@ -13,18 +13,20 @@ from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing
 import os
 import shutil
 import subprocess
 import sys
 import time
 from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from datetime import datetime, timezone
 from pathlib import Path
 
 import torch
 from hydra import compose, initialize_config_module
-from omegaconf import OmegaConf
+from omegaconf import DictConfig, OmegaConf
 
 from mulvprl.apps.eval import run_eval
 from mulvprl.apps.fly import run_suite
@@ -90,6 +92,14 @@ def parse_args(argv: list[str] | None = None) -> tuple[argparse.Namespace, list[
     )
     parser.add_argument("--suite", default="heldout", help="the suite --fly flies")
     parser.add_argument("--flight-seeds", nargs="+", type=int, default=[0], metavar="SEED")
+    parser.add_argument(
+        "--fly-jobs",
+        type=int,
+        default=1,
+        metavar="N",
+        help="runs flown at once by --fly, each in its own process with --threads threads "
+        "(keep N x threads at most the number of cores)",
+    )
     parser.add_argument(
         "--flight-doc",
         type=Path,
@@ -180,12 +190,14 @@ def fly_runs(
     flight_seeds: list[int],
     threads: int,
     coll_system: str = "mulvprl",
+    jobs: int = 1,
 ) -> tuple[list[Path], dict[str, str]]:
     """Fly the final checkpoint of every finished Tables 2-4 run (not Table 6's mirrored ones)
     through `suite`, with mulvprl-fly's defaults, into FLIGHTS/<system>/seed=<s>; a folder with
     metrics.json is done and kept. A system without a collision head flies with the collision
     head of `coll_system`'s run of the same seed, as the paper flew its steering-only baselines
-    with MulVPRL's. Returns the suite run folders, and per run that cannot fly, why."""
+    with MulVPRL's. `jobs` runs fly at once, each in its own process with `threads` threads.
+    Returns the suite run folders, and per run that cannot fly, why."""
     if not runs_root.is_dir():
         return [], {}
     runs, _ = find_runs([runs_root])
@@ -193,6 +205,7 @@ def fly_runs(
     lenders = {r.seed: r for r in finished if r.system == coll_system}
     folders: list[Path] = []
     cannot: dict[str, str] = {}
+    todo: dict[str, tuple[DictConfig, Path]] = {}
     for run in sorted(finished, key=lambda r: (r.system, r.seed if r.seed is not None else -1)):
         name = f"{run.system} seed {run.seed}"
         coll_ckpt = None
@@ -203,6 +216,7 @@ def fly_runs(
                 continue
             coll_ckpt = _final_checkpoint(lender)
         folder = flights_root / run.system / f"seed={run.seed}"
+        folders.append(folder)
         if not (folder / METRICS_FILE).is_file():
             with initialize_config_module(version_base="1.3", config_module="mulvprl.conf"):
                 seeds = ",".join(map(str, flight_seeds))
@@ -211,18 +225,44 @@ def fly_runs(
             OmegaConf.update(cfg, "ckpt", str(_final_checkpoint(run)))
             OmegaConf.update(cfg, "coll_ckpt", None if coll_ckpt is None else str(coll_ckpt))
             OmegaConf.update(cfg, "threads", threads)
-            # Hydra's record of the flight, so that mulvprl-compare finds it as a run
-            (folder / ".hydra").mkdir(parents=True, exist_ok=True)
-            OmegaConf.save(cfg, folder / ".hydra" / "config.yaml")
-            try:
-                run_suite(cfg, folder)
-            except MulvprlError as error:
-                shutil.rmtree(folder)  # no half-written flight for mulvprl-compare to list
-                cannot[name] = str(error)
-                continue
-            print(f"mulvprl-paper: flew {name} through {suite} -> {folder}", flush=True)
-        folders.append(folder)
+            todo[name] = (cfg, folder)
+    if jobs <= 1:
+        errors = {name: _fly_one(cfg, folder) for name, (cfg, folder) in todo.items()}
+        _report_flown(errors, todo, suite)
+    else:
+        spawn = multiprocessing.get_context("spawn")  # no forked torch thread pools
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=spawn) as pool:
+            futures = {pool.submit(_fly_one, *todo[name]): name for name in todo}
+            errors = {}
+            for future in as_completed(futures):
+                errors[futures[future]] = future.result()
+                _report_flown({futures[future]: errors[futures[future]]}, todo, suite)
+    for name, error in errors.items():
+        if error is not None:
+            cannot[name] = error
+            folders.remove(todo[name][1])
     return folders, cannot
+
+
+def _fly_one(cfg: DictConfig, folder: Path) -> str | None:
+    """Fly one run's suite into `folder`; the user error that stopped it, if one did."""
+    # Hydra's record of the flight, so that mulvprl-compare finds it as a run
+    (folder / ".hydra").mkdir(parents=True, exist_ok=True)
+    OmegaConf.save(cfg, folder / ".hydra" / "config.yaml")
+    try:
+        run_suite(cfg, folder)
+    except MulvprlError as error:
+        shutil.rmtree(folder)  # no half-written flight for mulvprl-compare to list
+        return str(error)
+    return None
+
+
+def _report_flown(
+    errors: dict[str, str | None], todo: dict[str, tuple[DictConfig, Path]], suite: str
+) -> None:
+    for name, error in errors.items():
+        if error is None:
+            print(f"mulvprl-paper: flew {name} through {suite} -> {todo[name][1]}", flush=True)
 
 
 def write_table7(
@@ -346,7 +386,12 @@ def run(argv: list[str] | None = None) -> None:
         print(f"mulvprl-paper: wrote {results} ({len(text.splitlines())} lines)")
         if args.fly:
             folders, cannot = fly_runs(
-                out / "runs", out / "flights", args.suite, args.flight_seeds, args.threads
+                out / "runs",
+                out / "flights",
+                args.suite,
+                args.flight_seeds,
+                args.threads,
+                jobs=args.fly_jobs,
             )
             tick()
             doc = args.flight_doc or (Path("docs") / "flight.md" if data == "sim" else None)
