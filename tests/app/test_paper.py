@@ -149,6 +149,7 @@ def test_fly_flies_every_run_lends_mulvprls_collision_head_and_writes_table7(
     section = doc.read_text().split(BEGIN)[1].split(END)[0]
     assert "| mulvprl | 1 | 0 |" in section and "| nvidia_cnn_sl+mulvprl_coll | 1 | 0 |" in section
     assert "- mulvprl_no_reg_mlp seed 0: " in section and "no steering head" in section
+    assert "Command: `mulvprl-paper --systems" in section and "2 flight job(s)" in section
     assert doc.read_text().startswith("# Flying\n") and doc.read_text().endswith("the rest\n")
     assert (tmp_path / "paper" / "table7.md").read_text().strip() == section.strip()
     flown, _ = find_runs([flights])  # what mulvprl-compare reads

@@ -266,11 +266,19 @@ def _report_flown(
 
 
 def write_table7(
-    folders: list[Path], cannot: dict[str, str], out: Path, doc: Path | None, systems: list[str]
+    folders: list[Path],
+    cannot: dict[str, str],
+    out: Path,
+    doc: Path | None,
+    systems: list[str],
+    made_by: str,
 ) -> str:
-    """OUT/table7.md (and the marked section of `doc`): the Table 7 analogue and the paper's."""
+    """OUT/table7.md (and the marked section of `doc`): the Table 7 analogue and the paper's;
+    `made_by` says the command, machine and time."""
     runs = [load_suite_run(folder) for folder in folders]
     lines = [
+        made_by,
+        "",
         f"Written by `mulvprl-paper --fly` from {len(runs)} suite runs in "
         f"`{_shown(out / 'flights')}`: "
         "each finished Tables 2–4 run's final checkpoint flown once per flight seed through "
@@ -385,6 +393,7 @@ def run(argv: list[str] | None = None) -> None:
         )
         print(f"mulvprl-paper: wrote {results} ({len(text.splitlines())} lines)")
         if args.fly:
+            fly_start = time.perf_counter()
             folders, cannot = fly_runs(
                 out / "runs",
                 out / "flights",
@@ -393,9 +402,16 @@ def run(argv: list[str] | None = None) -> None:
                 args.threads,
                 jobs=args.fly_jobs,
             )
+            session["fly_s"] = time.perf_counter() - fly_start
             tick()
+            fly_s = sum(s.get("fly_s", 0.0) for s in record["sessions"])
+            made_by = (
+                f"Command: `{command_line}`. Machine: {session['cpu']}, {args.fly_jobs} flight "
+                f"job(s) at a time, {args.threads} thread(s) each. Flight phase: {fly_s:.0f} s "
+                "over the sessions of the command that flew."
+            )
             doc = args.flight_doc or (Path("docs") / "flight.md" if data == "sim" else None)
-            write_table7(folders, cannot, out, doc, args.systems)
+            write_table7(folders, cannot, out, doc, args.systems, made_by)
             print(f"mulvprl-paper: wrote {out / 'table7.md'}" + (f" and {doc}" if doc else ""))
     if failed:
         raise MulvprlError(f"{failed} training multirun(s) had failed jobs (listed above)")
