@@ -208,6 +208,9 @@ def fly_runs(
     todo: dict[str, tuple[DictConfig, Path]] = {}
     for run in sorted(finished, key=lambda r: (r.system, r.seed if r.seed is not None else -1)):
         name = f"{run.system} seed {run.seed}"
+        if "test/steer_rmse" not in run.metrics:
+            cannot[name] = "no steering head (it flies only as another system's coll_ckpt)"
+            continue
         coll_ckpt = None
         if "test/coll_acc" not in run.metrics:
             lender = lenders.get(run.seed)
