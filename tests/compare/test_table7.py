@@ -11,7 +11,9 @@ import pytest
 from mulvprl.compare.table7 import (
     BEGIN,
     END,
+    SuiteRun,
     load_suite_run,
+    paired_outcomes,
     paper_table7,
     replace_between_markers,
     table7,
@@ -70,6 +72,30 @@ def test_rows_aggregate_each_system_over_its_training_seeds(tmp_path: Path) -> N
     assert mulvprl[7] == "0.40 ± 0.57"  # 4/5 and 0/5 of the flights
     # collisions per km: none in 153 m, then 2 in 20 m
     assert mulvprl[8].rstrip(" |") == "50.0 ± 70.7"
+
+
+def test_paired_column_pairs_flights_by_training_seed_world_and_flight_seed(
+    tmp_path: Path,
+) -> None:
+    def run(name: str, system: str, seed: int, outcomes: list[str]) -> SuiteRun:
+        flights = [
+            {**flight(f"route{i:02d}", "route", outcome, 10.0), "seed": 0}
+            for i, outcome in enumerate(outcomes)
+        ]
+        return load_suite_run(suite_run(tmp_path / name, system, seed, flights))
+
+    ok, no = "reached_end", "trapped"
+    runs = [
+        run("m0", "mulvprl", 0, [ok, ok, ok, no]),
+        run("m1", "mulvprl", 1, [ok, no, no, no]),
+        run("d0", "dronet_sl", 0, [no, no, ok, ok]),  # only mulvprl: route00, route01
+        run("d1", "dronet_sl", 1, [no, no, no, no]),  # only mulvprl: route00
+        run("e2", "aco_cl", 2, [ok, ok, ok, ok]),  # no training seed in common with mulvprl
+    ]
+    rows = {line.split(" | ")[0][2:]: line.split(" | ") for line in table7(runs)[2:]}
+    assert rows["dronet_sl"][9:] == ["3 / 1 of 8", "0.62 |"]  # exact: 2 * 5/16
+    assert rows["aco_cl"][9:] == ["–", "– |"] and rows["mulvprl"][9:] == ["–", "– |"]
+    assert paired_outcomes(runs[:2], runs[4:]) is None
 
 
 def test_runs_of_two_suites_are_refused_and_a_half_written_run_is_named(tmp_path: Path) -> None:

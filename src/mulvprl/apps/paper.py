@@ -290,7 +290,9 @@ def write_table7(
         "same seed's MulVPRL collision head sets, as the paper flew them. corridor1/2: "
         "flights that reached the end (within 2 m) and the path flown, mean ± sd over "
         "the flights; routes, rooms/offices/dead end, suite: success rates per training "
-        "seed, mean ± sd.",
+        "seed, mean ± sd. Paired flights: McNemar's exact test against MulVPRL on the "
+        "flights both flew (same training seed, world and flight seed), p Holm-adjusted over "
+        "the rows.",
         "",
         *(table7(runs, systems) if runs else ["No suite run yet."]),
         "",

@@ -17,6 +17,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from mulvprl.compare.stats import holm
+from mulvprl.control.scores import McNemar, mcnemar_exact
 from mulvprl.errors import MulvprlError
 
 # Paper Table 7 (real corridors; Corridor 2 flown at V_max 0.3 m/s): path length, time.
@@ -91,8 +93,29 @@ def _corridor(runs: Sequence[SuiteRun], name: str) -> str:
     return f"{reached}/{len(flights)}, {path} m"
 
 
-def table7(runs: Sequence[SuiteRun], order: Sequence[str] = ()) -> list[str]:
-    """Markdown lines: one row per flown system, aggregated over its training seeds."""
+def paired_outcomes(reference: Sequence[SuiteRun], other: Sequence[SuiteRun]) -> McNemar | None:
+    """McNemar's exact test on the flights both systems flew: the same training seed, world and
+    flight seed (None when they share none)."""
+
+    def outcomes(runs: Sequence[SuiteRun]) -> dict[tuple, bool]:
+        return {
+            (r.seed, f["world"], f.get("seed")): f["outcome"] in SUCCESS
+            for r in runs
+            for f in r.flights
+        }
+
+    a, b = outcomes(reference), outcomes(other)
+    keys = sorted(a.keys() & b.keys(), key=str)
+    if not keys:
+        return None
+    return mcnemar_exact([a[k] for k in keys], [b[k] for k in keys])
+
+
+def table7(
+    runs: Sequence[SuiteRun], order: Sequence[str] = (), reference: str = "mulvprl"
+) -> list[str]:
+    """Markdown lines: one row per flown system, aggregated over its training seeds, with
+    McNemar's paired test against `reference` (Holm-adjusted over the rows)."""
     hashes = {r.suite_hash for r in runs}
     if len(hashes) > 1:
         raise MulvprlError(f"suite runs of different suites ({', '.join(sorted(hashes))})")
@@ -101,6 +124,13 @@ def table7(runs: Sequence[SuiteRun], order: Sequence[str] = ()) -> list[str]:
         by_system.setdefault(run.system, []).append(run)
     rank = {name: i for i, name in enumerate(order)}
     names = sorted(by_system, key=lambda s: (rank.get(s.split("+")[0], len(rank)), s))
+    tests = {
+        name: paired_outcomes(by_system[reference], by_system[name])
+        for name in names
+        if name != reference and reference in by_system
+    }
+    tested = [name for name, test in tests.items() if test is not None]
+    adjusted = dict(zip(tested, holm([tests[n].p_value for n in tested]), strict=True))
     header = [
         "system",
         "n",
@@ -111,11 +141,14 @@ def table7(runs: Sequence[SuiteRun], order: Sequence[str] = ()) -> list[str]:
         "rooms, offices, dead end",
         "suite success",
         "collisions / km",
+        f"paired flights: only {reference} / only this",
+        "p (Holm)",
     ]
-    lines = ["| " + " | ".join(header) + " |", "|---|--:|---|---|---|--:|--:|--:|--:|"]
+    lines = ["| " + " | ".join(header) + " |", "|---|--:|---|---|---|--:|--:|--:|--:|--:|--:|"]
     for name in names:
         group = sorted(by_system[name], key=lambda r: (r.seed is None, r.seed or 0))
         seeds = ", ".join("?" if r.seed is None else str(r.seed) for r in group)
+        test = tests.get(name)
         cells = [
             name,
             str(len(group)),
@@ -126,6 +159,8 @@ def table7(runs: Sequence[SuiteRun], order: Sequence[str] = ()) -> list[str]:
             _mean_sd([r.share(scoring="exploration") for r in group]),
             _mean_sd([r.share() for r in group]),
             _mean_sd([r.collisions_per_km for r in group], "{:.1f}"),
+            "–" if test is None else f"{test.a_only} / {test.b_only} of {test.n}",
+            "–" if test is None else f"{adjusted[name]:.2g}",
         ]
         lines.append("| " + " | ".join(cells) + " |")
     return lines
