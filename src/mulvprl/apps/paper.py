@@ -379,7 +379,8 @@ def run(argv: list[str] | None = None) -> None:
         info = ProtocolInfo(
             command=command_line,
             cpu=session["cpu"],
-            wall_s=sum(s["wall_s"] for s in record["sessions"]),
+            # the flight phase (--fly) has its own time, in the Table 7 analogue
+            wall_s=sum(s["wall_s"] - s.get("fly_s", 0.0) for s in record["sessions"]),
             sessions=len(record["sessions"]),
             threads=args.threads,
             seeds=tuple(args.seeds),

@@ -420,7 +420,7 @@ def _method(info: ProtocolInfo, settings: Mapping[str, Any], runs: Sequence[Run]
         "cached frozen features. Tables 2–4 train without mirroring; Table 6's `on` rows add "
         f"`{MIRROR_OVERRIDE}`.",
         f"- Machine: {info.cpu}. Wall time: {info.wall_s:.0f} s ({hours:.2f} h) over "
-        f"{info.sessions} session(s) of the command (training, prediction pass, this file).",
+        f"{info.sessions} session(s) of the command (training, prediction pass, this file; not the flights).",
         "- Flights of these checkpoints in the simulator: docs/flight.md (Table 7 analogue).",
         "- Per-run W&B logs (`logger=many` is the protocol's; offline without credentials): "
         "grouped per system, tagged with the dataset, `seed=N` and `protocol=NAME`; "
