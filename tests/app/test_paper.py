@@ -12,7 +12,14 @@ import pytest
 from shared import TINY_SIZE
 
 from mulvprl.apps.loggers import run_tags
-from mulvprl.apps.paper import SYSTEMS, data_choice, parse_args, train_commands
+from mulvprl.apps.paper import (
+    SYSTEMS,
+    data_choice,
+    flight_sessions,
+    parse_args,
+    train_commands,
+    training_threads,
+)
 from mulvprl.compare import find_runs, load_run
 from mulvprl.compare.frames import predictions_file
 from mulvprl.compare.table7 import BEGIN, END
@@ -74,6 +81,25 @@ def paper(tmp_path: Path, root: Path) -> subprocess.CompletedProcess:
     ]  # fmt: skip
     env = {**os.environ, "OMP_NUM_THREADS": "1", "WANDB_MODE": "offline", "WANDB_SILENT": "true"}
     return subprocess.run(command, capture_output=True, text=True, env=env, timeout=900)
+
+
+def test_the_method_names_the_sessions_that_trained_and_those_that_flew() -> None:
+    cpu = "a CPU"
+    sessions = [
+        {"command": "mulvprl-paper --threads 1 --seeds 0", "threads": 1, "cpu": cpu},  # old record
+        {"command": "mulvprl-paper --threads 2", "threads": 2, "trained": True, "cpu": cpu},
+        {"command": "mulvprl-paper --report-only --threads 4", "threads": 4, "cpu": cpu},
+        {"command": "p --fly --threads 8", "threads": 8, "trained": False, "cpu": cpu,
+         "flown": 3, "fly_jobs": 2, "fly_s": 61.4},
+        {"command": "p --fly --threads 16", "threads": 16, "trained": False, "cpu": cpu,
+         "flown": 0, "fly_jobs": 1, "fly_s": 0.5},
+    ]  # fmt: skip
+    assert training_threads(sessions) == (1, 2)
+    assert flight_sessions({"sessions": sessions}) == (
+        "Flown by `p --fly --threads 8` on a CPU (3 suite runs, 2 flight job(s) at a time with "
+        "8 thread(s) each, 61 s)."
+    )
+    assert flight_sessions({"sessions": sessions[:3]}) == "No flights flown yet."
 
 
 @pytest.mark.slow
@@ -149,7 +175,7 @@ def test_fly_flies_every_run_lends_mulvprls_collision_head_and_writes_table7(
     section = doc.read_text().split(BEGIN)[1].split(END)[0]
     assert "| mulvprl | 1 | 0 |" in section and "| nvidia_cnn_sl+mulvprl_coll | 1 | 0 |" in section
     assert "- mulvprl_no_reg_mlp seed 0: " in section and "no steering head" in section
-    assert "Command: `mulvprl-paper --systems" in section and "2 flight job(s)" in section
+    assert "Flown by `" in section and "(2 suite runs, 2 flight job(s) at a time" in section
     assert doc.read_text().startswith("# Flying\n") and doc.read_text().endswith("the rest\n")
     assert (tmp_path / "paper" / "table7.md").read_text().strip() == section.strip()
     flown, _ = find_runs([flights])  # what mulvprl-compare reads
@@ -160,3 +186,5 @@ def test_fly_flies_every_run_lends_mulvprls_collision_head_and_writes_table7(
     again = subprocess.run(command, capture_output=True, text=True, env=env, timeout=900)
     assert again.returncode == 0, again.stderr[-3000:]
     assert {p: p.stat().st_mtime_ns for p in flights.rglob("metrics.json")} == stamps
+    # the rerun flew nothing, so the table still names the session that flew
+    assert doc.read_text().split(BEGIN)[1].split(END)[0] == section

@@ -191,15 +191,15 @@ def fly_runs(
     threads: int,
     coll_system: str = "mulvprl",
     jobs: int = 1,
-) -> tuple[list[Path], dict[str, str]]:
+) -> tuple[list[Path], dict[str, str], int]:
     """Fly the final checkpoint of every finished Tables 2-4 run (not Table 6's mirrored ones)
     through `suite`, with mulvprl-fly's defaults, into FLIGHTS/<system>/seed=<s>; a folder with
     metrics.json is done and kept. A system without a collision head flies with the collision
     head of `coll_system`'s run of the same seed, as the paper flew its steering-only baselines
     with MulVPRL's. `jobs` runs fly at once, each in its own process with `threads` threads.
-    Returns the suite run folders, and per run that cannot fly, why."""
+    Returns the suite run folders, per run that cannot fly why, and how many it flew now."""
     if not runs_root.is_dir():
-        return [], {}
+        return [], {}, 0
     runs, _ = find_runs([runs_root])
     finished = [r for r in runs if r.status == FINISHED and not is_mirrored(r)]
     lenders = {r.seed: r for r in finished if r.system == coll_system}
@@ -244,7 +244,7 @@ def fly_runs(
         if error is not None:
             cannot[name] = error
             folders.remove(todo[name][1])
-    return folders, cannot
+    return folders, cannot, sum(error is None for error in errors.values())
 
 
 def _fly_one(cfg: DictConfig, folder: Path) -> str | None:
@@ -277,7 +277,7 @@ def write_table7(
     made_by: str,
 ) -> str:
     """OUT/table7.md (and the marked section of `doc`): the Table 7 analogue and the paper's;
-    `made_by` says the command, machine and time."""
+    `made_by` says which commands flew them, on what machine and how long."""
     runs = [load_suite_run(folder) for folder in folders]
     lines = [
         made_by,
@@ -307,6 +307,26 @@ def write_table7(
     if doc is not None:
         replace_between_markers(doc, text)
     return text
+
+
+def training_threads(sessions: list[dict]) -> tuple[int, ...]:
+    """The thread counts per job of the sessions that trained (sessions recorded before
+    `trained` existed count when they were not --report-only)."""
+    trained = [s for s in sessions if s.get("trained", "--report-only" not in s.get("command", ""))]
+    return tuple(sorted({int(s["threads"]) for s in trained if s.get("threads") is not None}))
+
+
+def flight_sessions(record: dict) -> str:
+    """Which sessions of the command flew the Table 7 runs, how, on what and how long."""
+    flew = [s for s in record["sessions"] if s.get("flown")]
+    if not flew:
+        return "No flights flown yet."
+    parts = [
+        f"`{s['command']}` on {s['cpu']} ({s['flown']} suite runs, {s['fly_jobs']} flight "
+        f"job(s) at a time with {s['threads']} thread(s) each, {s['fly_s']:.0f} s)"
+        for s in flew
+    ]
+    return "Flown by " + "; ".join(parts) + "."
 
 
 def protocol_settings(protocol: str, overrides: list[str]) -> dict:
@@ -367,6 +387,7 @@ def run(argv: list[str] | None = None) -> None:
         session["wall_s"] = time.perf_counter() - start
         write_json_atomic(record_path, record)
 
+    session["trained"] = bool(commands)
     failed = 0
     with exit_on_user_error():
         launcher = any(o.startswith("launcher=") for o in overrides)
@@ -382,7 +403,7 @@ def run(argv: list[str] | None = None) -> None:
             # the flight phase (--fly) has its own time, in the Table 7 analogue
             wall_s=sum(s["wall_s"] - s.get("fly_s", 0.0) for s in record["sessions"]),
             sessions=len(record["sessions"]),
-            threads=args.threads,
+            threads=training_threads(record["sessions"]),
             seeds=tuple(args.seeds),
             protocol=args.protocol,
             settings=protocol_settings(args.protocol, overrides),
@@ -400,7 +421,7 @@ def run(argv: list[str] | None = None) -> None:
         print(f"mulvprl-paper: wrote {results} ({len(text.splitlines())} lines)")
         if args.fly:
             fly_start = time.perf_counter()
-            folders, cannot = fly_runs(
+            folders, cannot, flown = fly_runs(
                 out / "runs",
                 out / "flights",
                 args.suite,
@@ -408,16 +429,11 @@ def run(argv: list[str] | None = None) -> None:
                 args.threads,
                 jobs=args.fly_jobs,
             )
-            session["fly_s"] = time.perf_counter() - fly_start
+            session |= {"fly_s": time.perf_counter() - fly_start, "fly_jobs": args.fly_jobs}
+            session["flown"] = flown
             tick()
-            fly_s = sum(s.get("fly_s", 0.0) for s in record["sessions"])
-            made_by = (
-                f"Command: `{command_line}`. Machine: {session['cpu']}, {args.fly_jobs} flight "
-                f"job(s) at a time, {args.threads} thread(s) each. Flight phase: {fly_s:.0f} s "
-                "over the sessions of the command that flew."
-            )
             doc = args.flight_doc or (Path("docs") / "flight.md" if data == "sim" else None)
-            write_table7(folders, cannot, out, doc, args.systems, made_by)
+            write_table7(folders, cannot, out, doc, args.systems, flight_sessions(record))
             print(f"mulvprl-paper: wrote {out / 'table7.md'}" + (f" and {doc}" if doc else ""))
     if failed:
         raise MulvprlError(f"{failed} training multirun(s) had failed jobs (listed above)")

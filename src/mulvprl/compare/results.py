@@ -78,7 +78,7 @@ class ProtocolInfo:
     cpu: str
     wall_s: float
     sessions: int
-    threads: int
+    threads: tuple[int, ...]  # CPU threads per job of the sessions that trained
     seeds: tuple[int, ...]
     protocol: str
     # The composed protocol's frame size, batch and step budget (max_steps -1: the epochs rule).
@@ -399,6 +399,7 @@ def _closing(comparisons: Sequence[Comparison], main: Mapping[str, Group]) -> li
 def _method(info: ProtocolInfo, settings: Mapping[str, Any], runs: Sequence[Run]) -> list[str]:
     finished = sum(r.metrics is not None for r in runs)
     hours = info.wall_s / 3600
+    threads = " or ".join(map(str, info.threads)) or "?"
     steps = settings.get("max_steps")
     budget = (
         f"{steps} optimiser steps in every stage of every system"
@@ -415,12 +416,13 @@ def _method(info: ProtocolInfo, settings: Mapping[str, Any], runs: Sequence[Run]
         f"- Command: `{info.command}`; {finished} finished runs, seeds "
         f"{', '.join(map(str, info.seeds))}.",
         f"- Budget: {budget}; frames {settings.get('width')}×{settings.get('height')}, batch "
-        f"{settings.get('batch_size')}; one job at a time, {info.threads} threads each "
+        f"{settings.get('batch_size')}; one job at a time, {threads} threads each "
         "(OMP_NUM_THREADS). The two-stage systems' heads train the same number of steps on "
         "cached frozen features. Tables 2–4 train without mirroring; Table 6's `on` rows add "
         f"`{MIRROR_OVERRIDE}`.",
         f"- Machine: {info.cpu}. Wall time: {info.wall_s:.0f} s ({hours:.2f} h) over "
-        f"{info.sessions} session(s) of the command (training, prediction pass, this file; not the flights).",
+        f"{info.sessions} session(s) of the command (training, prediction pass, this file; "
+        "not the flights).",
         "- Flights of these checkpoints in the simulator: docs/flight.md (Table 7 analogue).",
         "- Per-run W&B logs (`logger=many` is the protocol's; offline without credentials): "
         "grouped per system, tagged with the dataset, `seed=N` and `protocol=NAME`; "
