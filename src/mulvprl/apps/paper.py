@@ -229,17 +229,22 @@ def fly_runs(
             OmegaConf.update(cfg, "coll_ckpt", None if coll_ckpt is None else str(coll_ckpt))
             OmegaConf.update(cfg, "threads", threads)
             todo[name] = (cfg, folder)
+    errors: dict[str, str | None] = {}
+
+    def done(name: str, error: str | None) -> None:
+        errors[name] = error
+        if error is None:
+            print(f"mulvprl-paper: flew {name} through {suite} -> {todo[name][1]}", flush=True)
+
     if jobs <= 1:
-        errors = {name: _fly_one(cfg, folder) for name, (cfg, folder) in todo.items()}
-        _report_flown(errors, todo, suite)
+        for name, (cfg, folder) in todo.items():
+            done(name, _fly_one(cfg, folder))
     else:
         spawn = multiprocessing.get_context("spawn")  # no forked torch thread pools
         with ProcessPoolExecutor(max_workers=jobs, mp_context=spawn) as pool:
             futures = {pool.submit(_fly_one, *todo[name]): name for name in todo}
-            errors = {}
             for future in as_completed(futures):
-                errors[futures[future]] = future.result()
-                _report_flown({futures[future]: errors[futures[future]]}, todo, suite)
+                done(futures[future], future.result())
     for name, error in errors.items():
         if error is not None:
             cannot[name] = error
@@ -258,14 +263,6 @@ def _fly_one(cfg: DictConfig, folder: Path) -> str | None:
         shutil.rmtree(folder)  # no half-written flight for mulvprl-compare to list
         return str(error)
     return None
-
-
-def _report_flown(
-    errors: dict[str, str | None], todo: dict[str, tuple[DictConfig, Path]], suite: str
-) -> None:
-    for name, error in errors.items():
-        if error is None:
-            print(f"mulvprl-paper: flew {name} through {suite} -> {todo[name][1]}", flush=True)
 
 
 def write_table7(
