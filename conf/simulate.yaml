@@ -18,8 +18,9 @@ flight_speed_mps: null     # ttc at this speed; null: at each frame's recorded s
 # long free views as collisions and halted; RecorderOptions' own 0.0 records the pre-lever bytes.
 free_view_share: 0.3       # collision experiments flown along the free space (mostly label 0)
 randomise: false           # true (every factor), false, or {brightness: 0.3, textures: true, ...}
-apply_to: [training, validation]  # the splits free views, randomisation and world_mix vary
+apply_to: [training, validation]  # the splits free views, randomisation, world_mix, recovery vary
 world_mix: [0.5, 0.35, 0.15]  # shares of corridor, rooms and office among the procedural worlds
+recovery_share: 0.0     # steering experiments that start facing a wall (the expert turns back)
 
 defaults:
   - _self_

@@ -18,8 +18,9 @@ simulate:
   # long free views as collisions and halted; RecorderOptions' own 0.0 records the pre-lever bytes.
   free_view_share: 0.3       # collision experiments flown along the free space (mostly label 0)
   randomise: false           # true (every factor), false, or {brightness: 0.3, textures: true, ...}
-  apply_to: [training, validation]  # the splits free views, randomisation and world_mix vary
+  apply_to: [training, validation]  # the splits free views, randomisation, world_mix, recovery vary
   world_mix: [0.5, 0.35, 0.15]  # shares of corridor, rooms and office among the procedural worlds
+  recovery_share: 0.0     # steering experiments that start facing a wall (the expert turns back)
 # Native size: the recorder renders at width x height, so frames are not resampled. 128x96 keeps
 # the quickstart within minutes on a 2-core CPU; data.width=324 data.height=244 renders the
 # Crazyflie AI-deck camera's size (the scene and field of view are the same at any size).

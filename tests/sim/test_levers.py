@@ -15,10 +15,12 @@ from mulvprl.sim import (
     dataset_worlds,
     distance_ahead,
     fly_free_view,
+    fly_recovery,
     generate_world,
     named_world,
     record_dataset,
 )
+from mulvprl.sim.expert import ExpertPilot
 from mulvprl.sim.options import Randomise
 from mulvprl.sim.randomise import vary_view
 
@@ -129,6 +131,40 @@ def test_a_share_of_free_views_mixes_them_with_runs_at_walls(tmp_path):
     root = _record(tmp_path / "half", free_view_share=0.5, apply_to=list(SPLITS))
     exps = [e for split in SPLITS for e in _experiments(root, split, "collision")]
     assert {_meta(e).get("flight", "at_wall") for e in exps} == {"free_view", "at_wall"}
+
+
+# -- recovery starts ----------------------------------------------------------------------------
+def test_recovery_experiments_start_facing_a_wall_with_the_experts_steering(default, tmp_path):
+    root = _record(tmp_path / "back", recovery_share=1.0, apply_to=["testing"])
+    for split in ("training", "validation"):  # not in apply_to: as recorded without the lever
+        assert _files(root, split) == _files(default, split)
+    assert _files(root, "testing") != _files(default, "testing")
+    exps = _experiments(root, "testing", "steer")
+    assert exps and all(_meta(e)["flight"] == "recovery" for e in exps)
+    firsts = []
+    for exp in exps:
+        meta = _meta(exp)
+        world = named_world(meta["world"])
+        poses = np.array(meta["pose"])
+        expert = ExpertPilot(world)
+        np.testing.assert_allclose(
+            meta["label"], [expert.steering(Pose(*p)) for p in poses], atol=1e-5
+        )
+        firsts.append(float(distance_ahead(world, poses[0])))
+    assert all(0.7 < d < 2.6 for d in firsts)  # each starts facing a wall or obstacle
+    # the expert turns away: its labels there are large, unlike the centreline flights'
+    labels = np.concatenate([_meta(e)["label"][:5] for e in exps])
+    assert np.mean(np.abs(labels) > 0.5) > 0.5
+    summary = json.loads((root / "recording.json").read_text())["splits"]
+    assert summary["testing"]["recovery_experiments"] == len(exps)
+    assert "recovery_experiments" not in summary["training"]  # absent where there are none
+
+
+def test_recovery_flights_are_steering_flights_from_a_pose_facing_a_wall():
+    world = named_world("office")
+    flight = fly_recovery(world, np.random.default_rng(3), 40)
+    assert flight.task == "steering" and 0 < len(flight) <= 40
+    assert 0.8 <= distance_ahead(world, flight.poses[0]) <= 2.5
 
 
 def test_free_view_flights_start_far_from_what_lies_ahead():

@@ -23,6 +23,7 @@ OTHER = {
     "free_view_share": 0.3,
     "apply_to": ["training"],
     "world_mix": [0.2, 0.3, 0.5],
+    "recovery_share": 0.3,
 }
 OTHER_FACTOR = {
     "textures": True,
@@ -61,6 +62,8 @@ def test_equal_data_give_equal_keys() -> None:
     assert RecorderOptions.from_mapping({"apply_to": ["validation", "training"]}).key == default
     assert RecorderOptions.from_mapping({"world_mix": [0.5, 0.35, 0.15]}).key == default
     assert "world_mix" not in RecorderOptions().as_dict()  # added later: keys stay as they were
+    assert RecorderOptions.from_mapping({"recovery_share": 0}).key == default
+    assert "recovery_share" not in RecorderOptions().as_dict()
     assert RecorderOptions(world_mix=(0.0, 0.0, 1.0)).as_dict()["world_mix"] == [0.0, 0.0, 1.0]
     assert RecorderOptions.from_mapping({"randomise": True}).randomise == RANDOMISE_ALL
     # the key is a pure function of the options: written down here, it must never drift

@@ -20,6 +20,7 @@ from mulvprl.sim.flights import (
     distance_ahead,
     fly_collision,
     fly_free_view,
+    fly_recovery,
     fly_steering,
 )
 from mulvprl.sim.layout import Layout
@@ -86,6 +87,7 @@ __all__ = [
     "flight_suite",
     "fly_collision",
     "fly_free_view",
+    "fly_recovery",
     "fly_steering",
     "generate_world",
     "geometry_fingerprint",

@@ -13,6 +13,7 @@ from mulvprl.sim.world import World
 
 COLLISION_THRESHOLD = 1.0  # metres ahead within the body's width
 FREE_VIEW_AHEAD = 3.0  # metres free ahead, at least, where a free-view flight starts
+RECOVERY_START = (0.8, 2.5)  # metres to the wall or obstacle a recovery flight starts facing
 
 
 @dataclass(frozen=True)
@@ -204,6 +205,26 @@ def fly_collision(
         w_cmd = drift + math.radians(rng.normal(0.0, 4.0))
         state = step_dynamics(state, v_cmd, w_cmd, params, rng)
     return _flight(world, "collision", rows, ahead)
+
+
+def fly_recovery(
+    world: World,
+    rng: np.random.Generator,
+    n_frames: int,
+    *,
+    start_range: tuple[float, float] = RECOVERY_START,
+    params: DynamicsParams = DynamicsParams(),  # noqa: B008 (frozen)
+) -> Flight:
+    """A steering experiment that starts facing a wall or obstacle `start_range` metres away (any
+    heading, as a collision run starts) and lets the perturbed expert turn back to the path.
+
+    The expert's flights stay near the centreline, so without these a steering head has never
+    seen a wall close ahead and says ~0 there: a policy halted in front of one neither moves nor
+    turns. The labels are the expert's steering at each pose, as in `fly_steering`."""
+    start = _collision_start(world, rng, *start_range, params.radius + 0.25)
+    if start is None:
+        return _flight(world, "steering", [])
+    return fly_steering(world, rng, n_frames, start=start, params=params)
 
 
 def _free_view_start(

@@ -94,8 +94,10 @@ class RecorderOptions:
     under `ttc_s` — at the frame's recorded speed, or at `flight_speed_mps` when set.
     `free_view_share` of the collision experiments are expert flights along the free space,
     labelled by the same rule. `world_mix` gives the shares of corridor, rooms and office among
-    the procedural worlds. `free_view_share`, `randomise` and `world_mix` vary the splits in
-    `apply_to` only (by default not `testing`, whose frames stay the benchmark's); the label rule
+    the procedural worlds. `recovery_share` of the steering experiments start facing a wall or
+    obstacle instead of near the centreline, so that the steering labels cover the states in
+    front of walls that a policy meets and the expert's flights never visit. `free_view_share`,
+    `randomise`, `world_mix` and `recovery_share` vary the splits in `apply_to` only (by default not `testing`, whose frames stay the benchmark's); the label rule
     holds in every split.
     """
 
@@ -112,6 +114,7 @@ class RecorderOptions:
     randomise: Randomise = field(default_factory=Randomise)
     apply_to: tuple[str, ...] = tuple(s for s in SPLITS if s != TESTING)
     world_mix: tuple[float, float, float] = WORLD_MIX
+    recovery_share: float = 0.0
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, Any], where: str = "") -> RecorderOptions:
@@ -137,6 +140,7 @@ class RecorderOptions:
             randomise=_randomise(v.get("randomise", False), f"{where}randomise"),
             apply_to=_splits(v, "apply_to", where),
             world_mix=_mix(v, "world_mix", where),
+            recovery_share=_number(v, "recovery_share", (0.0, 1.0), where),
         )
         return options
 
@@ -146,7 +150,7 @@ class RecorderOptions:
         d["apply_to"] = list(self.apply_to)
         d["world_mix"] = list(self.world_mix)
         for key, default in LATER_OPTIONS.items():  # so that earlier datasets keep their keys
-            if d[key] == list(default):
+            if d[key] == (list(default) if isinstance(default, tuple) else default):
                 del d[key]
         return d
 
@@ -171,7 +175,7 @@ class RecorderOptions:
 
 # Options added after datasets were keyed by their options: left out of the key (and of
 # recording.json) at their default, so that every earlier dataset keeps its folder.
-LATER_OPTIONS: dict[str, Any] = {"world_mix": WORLD_MIX}
+LATER_OPTIONS: dict[str, Any] = {"world_mix": WORLD_MIX, "recovery_share": 0.0}
 
 
 def differences(old: Mapping, new: Mapping, keep: str = "both") -> dict[str, Any]:

@@ -16,7 +16,14 @@ import numpy as np
 from mulvprl.errors import MulvprlError
 from mulvprl.sim.camera import Camera
 from mulvprl.sim.dynamics import CAMERA_RATE_HZ, Pose
-from mulvprl.sim.flights import CollisionRule, Flight, fly_collision, fly_free_view, fly_steering
+from mulvprl.sim.flights import (
+    CollisionRule,
+    Flight,
+    fly_collision,
+    fly_free_view,
+    fly_recovery,
+    fly_steering,
+)
 from mulvprl.sim.options import Randomise, RecorderOptions, write_recording
 from mulvprl.sim.pictures import contact_sheet, draw_map
 from mulvprl.sim.randomise import BASE_NOISE_STD, vary_view, world_variation
@@ -81,6 +88,16 @@ class SplitSummary:
     free_view_experiments: int = 0
     free_view_frames: int = 0
     free_view_positive: int = 0
+    recovery_experiments: int = 0
+    recovery_frames: int = 0
+
+    def as_dict(self) -> dict:
+        """JSON-ready; the recovery counts only where there were any (recording.json of a
+        dataset without them stays as it was)."""
+        d = asdict(self)
+        if not self.recovery_experiments:
+            del d["recovery_experiments"], d["recovery_frames"]
+        return d
 
 
 @dataclass(frozen=True)
@@ -98,6 +115,7 @@ class DatasetSummary:
 
     def table(self) -> str:
         free = any(s.free_view_experiments for s in self.splits.values())
+        back = any(s.recovery_experiments for s in self.splits.values())
         changes = self.options.changes() if self.options is not None else {}
         lines = [
             f"Dataset {self.root} (scale={self.scale}, seed={self.seed}, "
@@ -106,8 +124,9 @@ class DatasetSummary:
             "",
             "| split | worlds | steer exp / frames | steering range | non-zero "
             "| coll exp / frames | coll=1 |"
-            + (" free-view exp / frames | free-view coll=1 |" if free else ""),
-            "|---|---|---|---|---|---|---|" + ("---|---|" if free else ""),
+            + (" free-view exp / frames | free-view coll=1 |" if free else "")
+            + (" recovery exp / frames |" if back else ""),
+            "|---|---|---|---|---|---|---|" + ("---|---|" if free else "") + ("---|" if back else ""),
         ]
         for name, s in self.splits.items():
             pos = s.collision_positive / max(1, s.collision_frames)
@@ -119,19 +138,22 @@ class DatasetSummary:
             if free:
                 fpos = s.free_view_positive / max(1, s.free_view_frames)
                 row += f" {s.free_view_experiments} / {s.free_view_frames} | {fpos:.0%} |"
+            if back:
+                row += f" {s.recovery_experiments} / {s.recovery_frames} |"
             lines.append(row)
         return "\n".join(lines)
 
 
 def _split_streams(seed: int) -> dict[str, list[np.random.SeedSequence]]:
     """Per split the random streams of a dataset's seed: worlds, steering, collision, clock, and
-    the levers' (per-world randomisation, per-experiment randomisation, free views). The first
-    four are those of every recording; the levers draw from a fifth child of the split, so with
+    the levers' (per-world randomisation, per-experiment randomisation, free views, recovery
+    starts). The first four are those of every recording; the levers draw from a fifth child of
+    the split (children by index: a lever added later leaves the others' draws alone), so with
     every lever off the data are those of before the levers."""
     streams = {}
     for split, split_seq in zip(SPLITS, np.random.SeedSequence(seed).spawn(3), strict=True):
         *base, lever_seq = split_seq.spawn(5)
-        streams[split] = [*base, *lever_seq.spawn(3)]
+        streams[split] = [*base, *lever_seq.spawn(4)]
     return streams
 
 
@@ -296,11 +318,12 @@ def _fly(
     plan: SplitPlan,
     left: int,
     free_view: bool = False,
+    recovery: bool = False,
 ) -> tuple[int, Flight]:
     """One flight of `task` of at most `left` frames: (frames asked for, the flight)."""
     if task == "steering":
         n = min(int(rng.integers(plan.steer_len[0], plan.steer_len[1] + 1)), left)
-        return n, fly_steering(world, rng, n)
+        return n, (fly_recovery if recovery else fly_steering)(world, rng, n)
     n = min(plan.coll_len, left)
     if free_view:
         return n, fly_free_view(world, rng, n)
@@ -319,11 +342,13 @@ def _record_split(
     gallery: list,
     paths: dict,
 ) -> SplitSummary:
-    world_seq, steer_seq, coll_seq, time_seq, world_lever_seq, view_seq, free_seq = streams
+    world_seq, steer_seq, coll_seq, time_seq, world_lever_seq, view_seq, free_seq, back_seq = streams
     varied = split in options.apply_to
     randomise = options.randomise if varied else Randomise()
     free_share = options.free_view_share if varied else 0.0
+    back_share = options.recovery_share if varied else 0.0
     view_rng, free_rng = np.random.default_rng(view_seq), np.random.default_rng(free_seq)
+    back_rng = np.random.default_rng(back_seq)
     rule = _rule(options)
     mix = options.world_mix if varied else WORLD_MIX
     steer_worlds, coll_worlds = _split_worlds(
@@ -334,6 +359,7 @@ def _record_split(
     counts = {"steering": [0, 0], "collision": [0, 0]}
     labels: dict[str, list] = {"steering": [], "collision": []}
     free = [0, 0, 0]  # free-view experiments, frames, positives
+    back = [0, 0]  # recovery experiments, frames
     for task, worlds, budget, task_seq in (
         ("steering", steer_worlds, plan.steer_frames, steer_seq),
         ("collision", coll_worlds, plan.coll_frames, coll_seq),
@@ -346,7 +372,8 @@ def _record_split(
                 raise MulvprlError(f"world {worlds[0].name!r}: flights keep ending empty ({task})")
             world: World = worlds[attempts % len(worlds)]
             free_view = task == "collision" and free_share > 0.0 and free_rng.random() < free_share
-            n, flight = _fly(task, world, rng, plan, budget - done, free_view)
+            recovery = task == "steering" and back_share > 0.0 and back_rng.random() < back_share
+            n, flight = _fly(task, world, rng, plan, budget - done, free_view, recovery)
             if len(flight) < min(5, n):
                 continue
             meta: dict = {"seed": options.seed, "split": split}
@@ -355,6 +382,9 @@ def _record_split(
             if free_view:
                 meta["flight"] = "free_view"
                 free = [free[0] + 1, free[1] + len(flight), free[2] + int(flight.labels.sum())]
+            if recovery:
+                meta["flight"] = "recovery"
+                back = [back[0] + 1, back[1] + len(flight)]
             seen, eye = world, camera
             if randomise.per_experiment:
                 seen, eye, meta["randomised"] = vary_view(world, camera, view_rng, randomise)
@@ -396,6 +426,8 @@ def _record_split(
         free_view_experiments=free[0],
         free_view_frames=free[1],
         free_view_positive=free[2],
+        recovery_experiments=back[0],
+        recovery_frames=back[1],
     )
 
 
@@ -465,7 +497,7 @@ def record_dataset(
                 )
         finally:
             bar.close()
-        write_recording(tmp, options, {k: asdict(v) for k, v in summaries.items()})
+        write_recording(tmp, options, {k: v.as_dict() for k, v in summaries.items()})
         if pictures:
             _write_pictures(tmp / "pictures", gallery, paths)
     return DatasetSummary(
