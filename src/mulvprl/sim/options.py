@@ -97,8 +97,8 @@ class RecorderOptions:
     the procedural worlds. `recovery_share` of the steering experiments start facing a wall or
     obstacle instead of near the centreline, so that the steering labels cover the states in
     front of walls that a policy meets and the expert's flights never visit. `free_view_share`,
-    `randomise`, `world_mix` and `recovery_share` vary the splits in `apply_to` only (by default not `testing`, whose frames stay the benchmark's); the label rule
-    holds in every split.
+    `randomise`, `world_mix` and `recovery_share` vary the splits in `apply_to` only (by default
+    not `testing`, whose frames stay the benchmark's); the label rule holds in every split.
     """
 
     scale: str = "small"

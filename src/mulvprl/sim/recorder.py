@@ -126,7 +126,9 @@ class DatasetSummary:
             "| coll exp / frames | coll=1 |"
             + (" free-view exp / frames | free-view coll=1 |" if free else "")
             + (" recovery exp / frames |" if back else ""),
-            "|---|---|---|---|---|---|---|" + ("---|---|" if free else "") + ("---|" if back else ""),
+            "|---|---|---|---|---|---|---|"
+            + ("---|---|" if free else "")
+            + ("---|" if back else ""),
         ]
         for name, s in self.splits.items():
             pos = s.collision_positive / max(1, s.collision_frames)
@@ -342,7 +344,8 @@ def _record_split(
     gallery: list,
     paths: dict,
 ) -> SplitSummary:
-    world_seq, steer_seq, coll_seq, time_seq, world_lever_seq, view_seq, free_seq, back_seq = streams
+    world_seq, steer_seq, coll_seq, time_seq, world_lever_seq, *lever_seqs = streams
+    view_seq, free_seq, back_seq = lever_seqs
     varied = split in options.apply_to
     randomise = options.randomise if varied else Randomise()
     free_share = options.free_view_share if varied else 0.0
