@@ -55,6 +55,31 @@ def test_best_ckpt_follows_every_new_best(tmp_path: Path) -> None:
     assert os.path.samefile(tmp_path / "best.ckpt", tmp_path / "best-003.ckpt")
 
 
+def test_without_a_monitor_best_ckpt_is_the_last_epoch(tmp_path: Path) -> None:
+    """`stages.<stage>.monitor=null`: the stage keeps its last epoch, whatever val/x says."""
+    seen = StableBestSeen(tmp_path)
+    best = BestCheckpoint(
+        dirpath=str(tmp_path),
+        filename="best-{epoch:03d}",
+        auto_insert_metric_name=False,
+        monitor=None,
+        save_top_k=1,
+    )
+    trainer = pl.Trainer(
+        max_epochs=len(SCORES),
+        limit_train_batches=1,
+        limit_val_batches=1,
+        callbacks=[best, seen],
+        logger=False,
+        enable_progress_bar=False,
+        enable_model_summary=False,
+    )
+    trainer.fit(ScriptedScore())
+    assert seen.seen == [0, 1, 2, 3]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["best-004.ckpt", "best.ckpt"]
+    assert os.path.samefile(tmp_path / "best.ckpt", tmp_path / "best-004.ckpt")
+
+
 def test_run_names_each_stages_best_as_best_ckpt(compose_train, tmp_path: Path) -> None:
     cfg = compose_train("debug=smoke", "report=false")
     run_dir = tmp_path / "run"
