@@ -142,7 +142,8 @@ def frames_per_second(runner: Runner, x: np.ndarray, min_seconds: float = 1.0) -
 
 def quantize_int8(source: Path, target: Path, calibration: Sequence[np.ndarray]) -> Path:
     """Static int8 quantisation (QDQ, per-channel weights) calibrated on real inputs; ops ONNX
-    Runtime cannot quantise (the GRU) stay float."""
+    Runtime cannot quantise (the GRU) stay float. Weights use 7 bits (`reduce_range`): x86 CPUs
+    without VNNI saturate the 8-bit products (an AVX2 EPYC erred by 0.2 instead of 0.01)."""
     _require_onnxruntime()
     from onnxruntime.quantization import (
         CalibrationDataReader,
@@ -172,6 +173,7 @@ def quantize_int8(source: Path, target: Path, calibration: Sequence[np.ndarray])
         per_channel=True,
         activation_type=QuantType.QInt8,
         weight_type=QuantType.QInt8,
+        reduce_range=True,
     )
     prepared.unlink(missing_ok=True)
     return target
