@@ -34,7 +34,7 @@ from hydra.utils import instantiate
 from omegaconf import open_dict
 
 import mulvprl.apps  # noqa: F401  (registers the config resolvers)
-from mulvprl.apps.checkpoints import load_trained
+from mulvprl.checkpoints import load_trained
 from mulvprl.control import (
     CameraPilots,
     Controller,

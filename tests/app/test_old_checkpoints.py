@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 import torch
 
-from mulvprl.apps.checkpoints import load_policy, load_trained
+from mulvprl.checkpoints import load_policy, load_trained
 from mulvprl.control import Controller, ControllerParams, FlightLimits, PolicyPilot, fly
 from mulvprl.sim import CAMERA_RATE_HZ, Camera, named_world
 

@@ -210,7 +210,7 @@ def test_a_failing_job_does_not_stop_the_sweep(tiny_sim_root: Path, tmp_path: Pa
 
 
 def test_metrics_are_written_atomically(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    from mulvprl.apps.run_dir import write_json_atomic
+    from mulvprl.run_dir import write_json_atomic
 
     target = tmp_path / "metrics.json"
     write_json_atomic(target, {"a": 1})
@@ -250,13 +250,13 @@ def test_second_identical_run_names_the_holder_and_exits_1(
 
 
 def test_run_lock_of_a_killed_process_is_taken_over(tmp_path: Path) -> None:
-    from mulvprl.apps.run_dir import RunLockedError, run_lock
+    from mulvprl.run_dir import RunLockedError, run_lock
 
     holder = subprocess.Popen(
         [
             sys.executable,
             "-c",
-            "import time; from pathlib import Path; from mulvprl.apps.run_dir import run_lock\n"
+            "import time; from pathlib import Path; from mulvprl.run_dir import run_lock\n"
             f"with run_lock(Path({str(tmp_path)!r})):\n"
             "    print('locked', flush=True); time.sleep(600)",
         ],

@@ -13,8 +13,8 @@ from shared import compose_config
 
 import mulvprl.conf
 from mulvprl.apps import train as train_app
-from mulvprl.apps.run_dir import run_slug
 from mulvprl.errors import CheckpointError, find_user_error
+from mulvprl.resolvers import run_slug
 
 EXPERIMENT_DIR = Path(mulvprl.conf.__file__).parent / "experiment"
 EXPERIMENTS = sorted(p.stem for p in EXPERIMENT_DIR.glob("*.yaml"))
@@ -219,7 +219,7 @@ def test_real_dataset_configs_train_on_their_layout(tiny_sim_root: Path, tmp_pat
 
 
 def test_a_checkpoint_with_the_old_image_size_key_still_loads(compose_train, tmp_path) -> None:
-    from mulvprl.apps.checkpoints import load_trained
+    from mulvprl.checkpoints import load_trained
 
     metrics = train_app.train(compose_train("debug=smoke"), tmp_path / "run")
     checkpoint = torch.load(metrics["checkpoints"]["head"], weights_only=True)
@@ -230,7 +230,7 @@ def test_a_checkpoint_with_the_old_image_size_key_still_loads(compose_train, tmp
 
 
 def test_checkpoint_alone_rebuilds_the_trained_system(compose_train, tmp_path: Path) -> None:
-    from mulvprl.apps.checkpoints import load_trained
+    from mulvprl.checkpoints import load_trained
 
     cfg = compose_train("debug=smoke")
     metrics = train_app.train(cfg, tmp_path / "run")

@@ -11,11 +11,12 @@ from hydra import compose, initialize_config_module
 from omegaconf import DictConfig
 from trained import train_tiny
 
-from mulvprl.apps.checkpoints import load_policy
-from mulvprl.apps.fly import TABLE_METRICS, fly_label, run_flight
+from mulvprl.apps.fly import TABLE_METRICS, run_flight
+from mulvprl.checkpoints import load_policy
 from mulvprl.compare import build_comparison, find_runs
 from mulvprl.control import Window
 from mulvprl.errors import MulvprlError
+from mulvprl.resolvers import fly_label
 
 
 def fly_config(*overrides: str) -> DictConfig:

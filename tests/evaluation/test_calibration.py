@@ -13,8 +13,8 @@ import torch
 from eval_runs import compose_app, train_tiny
 
 from mulvprl.apps import eval as eval_app
-from mulvprl.apps.checkpoints import load_policy
 from mulvprl.apps.fly import run_flight, run_suite
+from mulvprl.checkpoints import load_policy
 from mulvprl.errors import MulvprlError
 from mulvprl.evaluation.calibration import (
     TEMPERATURE_RANGE,

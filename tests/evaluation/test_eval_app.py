@@ -15,7 +15,7 @@ from eval_runs import compose_app, train_tiny
 from hydra.utils import instantiate
 
 from mulvprl.apps import eval as eval_app
-from mulvprl.apps.checkpoints import load_trained
+from mulvprl.checkpoints import load_trained
 from mulvprl.datamodules import read_split
 from mulvprl.errors import CheckpointError, MulvprlError
 from mulvprl.tasks import STEER
@@ -203,7 +203,7 @@ def test_steering_only_system_has_no_collision_outputs(tiny_sim_root, tmp_path: 
 
 def test_a_stage_one_checkpoint_names_the_final_stage(trained_run, compose_eval) -> None:
     from mulvprl.apps import export as export_app
-    from mulvprl.apps.checkpoints import load_policy
+    from mulvprl.checkpoints import load_policy
 
     stage_one = trained_run["run_dir"] / "contrastive" / "best.ckpt"
     expected = (

@@ -8,7 +8,6 @@ metrics (same loader, same NavigationMetrics, same precision). Output goes to
 from __future__ import annotations
 
 import sys
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -19,10 +18,9 @@ from lightning.pytorch.loggers import TensorBoardLogger, WandbLogger
 from matplotlib.image import imread
 from omegaconf import DictConfig, OmegaConf, open_dict
 
-from mulvprl.apps.checkpoints import TrainedSystem, load_trained
 from mulvprl.apps.cli import hydra_app
 from mulvprl.apps.loggers import LogJob, build_loggers, finish_loggers
-from mulvprl.apps.run_dir import METRICS_FILE, register_resolvers, write_json_atomic
+from mulvprl.checkpoints import TrainedSystem, load_trained
 from mulvprl.datamodules import data_preprocess
 from mulvprl.errors import MulvprlError, exit_on_user_error
 from mulvprl.evaluation import (
@@ -37,6 +35,7 @@ from mulvprl.evaluation import (
 )
 from mulvprl.evaluation.calibration import calibrate, calibration_metrics, write_calibration
 from mulvprl.models import count_parameters, trainable_parameters
+from mulvprl.run_dir import METRICS_FILE, write_json_atomic
 from mulvprl.tasks import TESTING, VALIDATION
 
 PREDICTIONS_FILE = "predictions.csv"
@@ -48,29 +47,6 @@ PICTURES = (
 )
 # Keys that define the sequence windows: a system's, kept when it is evaluated on other data.
 SEQUENCE_KEYS = ("history", "step", "future", "start")
-
-
-def eval_dir(ckpt: str, split: str) -> str:
-    """`<run dir>/eval/<stage>-<checkpoint name>/<split>` for `<run dir>/<stage>/<name>.ckpt`:
-    each checkpoint of a run keeps its own evaluation.
-
-    For a path that is not a file Hydra still needs a folder before the app can report the bad
-    path, so it gets a scratch one instead of creating folders beside a mistyped path.
-    """
-    path = Path(ckpt)
-    if not path.is_file():
-        return str(Path(tempfile.gettempdir()) / "mulvprl-eval" / split)
-    path = path.resolve()
-    return str(path.parent.parent / "eval" / f"{path.parent.name}-{path.stem}" / split)
-
-
-def register_eval_resolvers() -> None:
-    register_resolvers()
-    if not OmegaConf.has_resolver("eval_dir"):
-        OmegaConf.register_new_resolver("eval_dir", eval_dir)
-
-
-register_eval_resolvers()
 
 
 def data_config(cfg: DictConfig, run_config: DictConfig) -> DictConfig:

@@ -19,9 +19,8 @@ import torch
 from hydra.utils import instantiate
 from omegaconf import DictConfig
 
-from mulvprl.apps.checkpoints import load_trained
 from mulvprl.apps.cli import check_writable, hydra_app
-from mulvprl.apps.run_dir import write_json_atomic
+from mulvprl.checkpoints import load_trained
 from mulvprl.errors import MulvprlError, exit_on_user_error
 from mulvprl.export import (
     BUDGET_BYTES,
@@ -36,6 +35,7 @@ from mulvprl.export import (
     torch_outputs,
 )
 from mulvprl.metrics import NavigationMetrics
+from mulvprl.run_dir import write_json_atomic
 
 SUFFIX = {"onnx": ".onnx", "torchscript": ".pt"}
 

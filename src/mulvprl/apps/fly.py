@@ -10,10 +10,8 @@ its training seeds.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import logging
-import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,14 +22,8 @@ import torch
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
-from mulvprl.apps.checkpoints import coll_calibration, load_policy, load_trained, trained_model
 from mulvprl.apps.cli import hydra_app
-from mulvprl.apps.run_dir import (
-    METRICS_FILE,
-    discard_failed_start,
-    register_resolvers,
-    write_json_atomic,
-)
+from mulvprl.checkpoints import coll_calibration, load_policy, load_trained, trained_model
 from mulvprl.compare.runs import TRAINING_VARIANT, training_variant
 from mulvprl.control import (
     OUTCOMES,
@@ -60,6 +52,11 @@ from mulvprl.control import (
     suite_scores,
 )
 from mulvprl.errors import MulvprlError, exit_on_user_error
+from mulvprl.run_dir import (
+    METRICS_FILE,
+    discard_failed_start,
+    write_json_atomic,
+)
 from mulvprl.sim import CAMERA_RATE_HZ, Camera, flight_suite, named_world, suite_manifest
 
 log = logging.getLogger(__name__)
@@ -85,33 +82,6 @@ SUITE_METRICS = (
     "suite/trapped_rate",
     "suite/mean_speed",
 )
-
-
-def fly_label(policy: str, ckpt: str | None, coll_ckpt: str | None = None) -> str:
-    """A folder name per flying policy: the reference's name, or the checkpoint's run and a hash."""
-    if policy != "model" or not ckpt:
-        return str(policy)
-    path = Path(str(ckpt))
-    parts = [*path.parent.parent.parts[-3:], path.parent.name, path.stem]
-    readable = re.sub(r"[^A-Za-z0-9._=+-]+", "_", "-".join(parts)).strip("_")[-80:]
-    identity = f"{path.resolve()}|{Path(str(coll_ckpt)).resolve() if coll_ckpt else ''}"
-    return f"{readable}-{hashlib.sha1(identity.encode()).hexdigest()[:8]}"
-
-
-def fly_where(suite: str | None, world: str) -> str:
-    """The folder of a flight below its policy's: the world, or `suite=NAME` for a suite run."""
-    return f"suite={suite}" if suite else str(world)
-
-
-def register_fly_resolvers() -> None:
-    register_resolvers()
-    if not OmegaConf.has_resolver("fly_label"):
-        OmegaConf.register_new_resolver("fly_label", fly_label)
-    if not OmegaConf.has_resolver("fly_where"):
-        OmegaConf.register_new_resolver("fly_where", fly_where)
-
-
-register_fly_resolvers()
 
 
 @dataclass(frozen=True)

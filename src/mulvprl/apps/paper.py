@@ -30,7 +30,6 @@ from omegaconf import DictConfig, OmegaConf
 
 from mulvprl.apps.eval import run_eval
 from mulvprl.apps.fly import run_suite
-from mulvprl.apps.run_dir import METRICS_FILE, write_json_atomic
 from mulvprl.compare import Run, find_runs
 from mulvprl.compare.frames import predictions_file
 from mulvprl.compare.results import (
@@ -44,6 +43,7 @@ from mulvprl.compare.runs import FINISHED
 from mulvprl.compare.table7 import load_suite_run, paper_table7, replace_between_markers, table7
 from mulvprl.conf import __file__ as conf_init
 from mulvprl.errors import MulvprlError, exit_on_user_error
+from mulvprl.run_dir import METRICS_FILE, write_json_atomic
 
 SYSTEMS = tuple(sorted(p.stem for p in (Path(conf_init).parent / "experiment").glob("*.yaml")))
 RECORD_FILE = "protocol.json"

@@ -26,7 +26,6 @@ from lightning.pytorch.utilities import rank_zero_only
 from omegaconf import DictConfig, ListConfig, OmegaConf, open_dict
 
 from mulvprl.allocator import keep_freed_memory, return_freed_memory
-from mulvprl.apps.checkpoints import load_policy, load_trained
 from mulvprl.apps.cli import hydra_app
 from mulvprl.apps.console import (
     PhaseTimer,
@@ -36,18 +35,7 @@ from mulvprl.apps.console import (
 )
 from mulvprl.apps.loggers import LogJob, build_loggers, finish_loggers, run_tags
 from mulvprl.apps.report import print_results
-from mulvprl.apps.run_dir import (
-    LOCK_FILE,
-    METRICS_FILE,
-    STAGE_DONE_FILE,
-    checkpoint_step,
-    discard_failed_start,
-    read_json,
-    register_resolvers,
-    resumable_checkpoint,
-    run_lock,
-    write_json_atomic,
-)
+from mulvprl.checkpoints import load_policy, load_trained
 from mulvprl.control.dagger import DaggerFlights, fly_visits
 from mulvprl.datamodules import simulator_options
 from mulvprl.errors import MulvprlError, exit_on_user_error
@@ -62,6 +50,17 @@ from mulvprl.lightning_modules import (
 from mulvprl.lightning_modules.flight_validation import PROGRESS, FlightValidation
 from mulvprl.memory import GIB, estimate, plan_checkpointing
 from mulvprl.models import count_parameters, trainable_parameters
+from mulvprl.run_dir import (
+    LOCK_FILE,
+    METRICS_FILE,
+    STAGE_DONE_FILE,
+    checkpoint_step,
+    discard_failed_start,
+    read_json,
+    resumable_checkpoint,
+    run_lock,
+    write_json_atomic,
+)
 from mulvprl.sim import Camera, World, named_world
 from mulvprl.sim.dagger import (
     RoundSummary,
@@ -76,7 +75,6 @@ from mulvprl.sim.recorder import dataset_worlds
 from mulvprl.tasks import TESTING, TRAINING, VALIDATION
 
 log = logging.getLogger(__name__)
-register_resolvers()
 DAGGER_STREAMS = 16  # DAgger flights flown at once (one batched policy call per step)
 # Expected here, so not worth a user's attention: stage II keeps its frozen backbone in eval mode
 # on purpose, and the best and the last checkpoint share the stage folder.

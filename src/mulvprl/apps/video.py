@@ -17,12 +17,12 @@ from pathlib import Path
 import cv2
 import torch
 
-from mulvprl.apps.checkpoints import load_policy
 from mulvprl.apps.cli import check_writable
-from mulvprl.apps.fly import fly_label
+from mulvprl.checkpoints import load_policy
 from mulvprl.control import Controller, VideoWriter, read_frames, run_on_frames
 from mulvprl.control.video import write_predictions_csv
 from mulvprl.errors import MulvprlError, exit_on_user_error
+from mulvprl.resolvers import fly_label
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:

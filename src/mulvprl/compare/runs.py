@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import json
 import os
-import re
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,6 +16,7 @@ from typing import Any
 from omegaconf import OmegaConf
 
 from mulvprl.errors import MulvprlError
+from mulvprl.resolvers import system_name
 
 CONFIG_FILE = Path(".hydra") / "config.yaml"
 OVERRIDES_FILE = Path(".hydra") / "overrides.yaml"
@@ -31,15 +31,6 @@ FINISHED, UNFINISHED, CORRUPT = "finished", "unfinished", "corrupt"
 
 # Overrides that pick the group (system, data) or the seed never make two runs different variants.
 GROUPING_KEYS = frozenset({"experiment", "system", "data", "data.name", "seed"})
-
-
-def system_name(experiment: str | None) -> str:
-    """A system's name: the name of its experiment file (the choice `experiment=NAME`), so that an
-    experiment inheriting another one still names its own runs; a `/` of a choice in a
-    subfolder becomes `-` (a folder name)."""
-    if not experiment:
-        raise MulvprlError("experiment: none chosen (expected experiment=NAME)")
-    return re.sub(r"[^A-Za-z0-9._=+-]+", "-", str(experiment)).strip("-")
 
 
 @dataclass(frozen=True)

@@ -4,11 +4,9 @@ from __future__ import annotations
 
 import contextlib
 import fcntl
-import hashlib
 import json
 import logging
 import os
-import re
 import shutil
 import socket
 import time
@@ -17,12 +15,8 @@ from pathlib import Path
 from typing import IO, Any
 
 import torch
-from omegaconf import OmegaConf
 
-from mulvprl.compare.runs import system_name
-from mulvprl.datamodules import data_preprocess, simulator_options
 from mulvprl.errors import MulvprlError
-from mulvprl.precision import auto_precision
 
 log = logging.getLogger(__name__)
 
@@ -33,61 +27,6 @@ LOCK_FILE = ".lock"
 
 class RunLockedError(MulvprlError):
     """Another process is running in this run directory."""
-
-
-def run_slug(override_dirname: str) -> str:
-    """A folder name for a set of overrides: readable, filesystem-safe, bounded in length."""
-    if not override_dirname:
-        return "default"
-    slug = re.sub(r"[^A-Za-z0-9._=,+-]+", "_", override_dirname).strip("_")
-    if len(slug) > 96:
-        digest = hashlib.sha1(override_dirname.encode()).hexdigest()[:10]
-        slug = f"{slug[:80]}-{digest}"
-    return slug
-
-
-def sqlite_url(path: str) -> str:
-    """`sqlite:///<absolute path>` of a database file, its folder created (SQLite does not)."""
-    file = Path(path).resolve()
-    file.parent.mkdir(parents=True, exist_ok=True)
-    return f"sqlite:///{file}"
-
-
-def sim_dataset(simulate: Any, width: int, height: int) -> str:
-    """The simulator dataset's folder name for `data.simulate` at width × height: readable, with a
-    hash of every recorder option (`small-s0-128x96-1a2b3c4d`)."""
-    if simulate is None:
-        raise MulvprlError(
-            "data.root: data.simulate is null, so no simulator dataset; set data.root"
-        )
-    values = (
-        OmegaConf.to_container(simulate, resolve=True)
-        if OmegaConf.is_config(simulate)
-        else simulate
-    )
-    return simulator_options(values, int(width), int(height)).folder_name
-
-
-def register_resolvers() -> None:
-    if not OmegaConf.has_resolver("system_name"):
-        OmegaConf.register_new_resolver("system_name", system_name)
-    if not OmegaConf.has_resolver("run_slug"):
-        OmegaConf.register_new_resolver("run_slug", run_slug)
-    if not OmegaConf.has_resolver("abspath"):
-        # Absolute paths in a run's saved config: its checkpoints work from any directory.
-        OmegaConf.register_new_resolver("abspath", lambda p: str(Path(p).resolve()))
-    if not OmegaConf.has_resolver("input_size"):
-        # The networks' input (H, W), from the data config's width, height and crop; a ListConfig,
-        # which OmegaConf.resolve (in instantiate) can put in place of the interpolation.
-        OmegaConf.register_new_resolver(
-            "input_size", lambda data: OmegaConf.create(list(data_preprocess(data).output_size))
-        )
-    if not OmegaConf.has_resolver("sqlite_url"):
-        OmegaConf.register_new_resolver("sqlite_url", sqlite_url)
-    if not OmegaConf.has_resolver("sim_dataset"):
-        OmegaConf.register_new_resolver("sim_dataset", sim_dataset)
-    if not OmegaConf.has_resolver("auto_precision"):
-        OmegaConf.register_new_resolver("auto_precision", auto_precision)
 
 
 def write_json_atomic(path: Path, data: dict[str, Any]) -> None:
