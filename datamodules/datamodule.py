@@ -13,8 +13,7 @@ from lightning.fabric.utilities.apply_func import move_data_to_device
 from torch.utils.data import DataLoader, DistributedSampler
 
 from mulvprl.errors import DatasetError, MulvprlError
-from mulvprl.sim.dagger import recorded_options
-from mulvprl.sim.options import RecorderOptions
+from mulvprl.sim.options import RecorderOptions, recorded_options
 from mulvprl.sim.replay import recorded_distance_ahead, split_worlds
 from mulvprl.tasks import COLL, SPLITS, STEER, TESTING, TRAINING, VALIDATION
 

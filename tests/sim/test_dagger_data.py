@@ -29,11 +29,10 @@ from mulvprl.sim.dagger import (
     VisitedStates,
     expert_labels,
     read_round,
-    recorded_options,
     recorded_worlds,
     write_round,
 )
-from mulvprl.sim.options import RANDOMISE_ALL, RECORDING_FILE
+from mulvprl.sim.options import RANDOMISE_ALL, RECORDING_FILE, recorded_options
 from mulvprl.sim.recorder import dataset_worlds
 from mulvprl.tasks import SPLITS, TRAINING
 

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from mulvprl.sim import (
+    LEGACY_OPTIONS,
     Camera,
     CollisionRule,
     Pose,
@@ -28,8 +29,10 @@ SPLITS = ("training", "validation", "testing")
 
 
 def _record(out: Path, **levers) -> Path:
+    """A tiny recording with `levers` set and every other lever off (`LEGACY_OPTIONS`)."""
     options = RecorderOptions.from_mapping(
-        {"scale": "tiny", "width": 64, "height": 48, "image_format": "png", **levers}
+        {"scale": "tiny", "width": 64, "height": 48, "image_format": "png", **levers},
+        defaults=LEGACY_OPTIONS,
     )
     record_dataset(out, options=options, progress=False)
     return out

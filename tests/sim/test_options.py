@@ -1,12 +1,12 @@
 """The recorder's options: validation, the cache key, and the refusal of a mismatched dataset."""
 
 import json
-from dataclasses import fields
+from dataclasses import fields, replace
 
 import pytest
 
 from mulvprl.errors import MulvprlError
-from mulvprl.sim import SCALES, RecorderOptions, check_recording
+from mulvprl.sim import LEGACY_OPTIONS, SCALES, RecorderOptions, check_recording
 from mulvprl.sim.options import RANDOMISE_ALL, SCALE_NAMES, Randomise, write_recording
 
 # One value other than the default for every option, and for every randomisation factor.
@@ -20,7 +20,7 @@ OTHER = {
     "collision_threshold_m": 1.2,
     "ttc_s": 3.0,
     "flight_speed_mps": 0.2,
-    "free_view_share": 0.3,
+    "free_view_share": 0.0,
     "apply_to": ["training"],
     "world_mix": [0.2, 0.3, 0.5],
     "recovery_share": 0.3,
@@ -56,7 +56,7 @@ def test_equal_data_give_equal_keys() -> None:
     """Spellings of the same options: ints for floats, an empty or all-off randomise node, the
     splits in another order."""
     default = RecorderOptions().key
-    assert RecorderOptions.from_mapping({"free_view_share": 0, "ttc_s": 2.5}).key == default
+    assert RecorderOptions.from_mapping({"collision_threshold_m": 1, "ttc_s": 2.5}).key == default
     assert RecorderOptions.from_mapping({"randomise": {}}).key == default
     assert RecorderOptions.from_mapping({"randomise": {"brightness": 0.0}}).key == default
     assert RecorderOptions.from_mapping({"apply_to": ["validation", "training"]}).key == default
@@ -67,7 +67,9 @@ def test_equal_data_give_equal_keys() -> None:
     assert RecorderOptions(world_mix=(0.0, 0.0, 1.0)).as_dict()["world_mix"] == [0.0, 0.0, 1.0]
     assert RecorderOptions.from_mapping({"randomise": True}).randomise == RANDOMISE_ALL
     # the key is a pure function of the options: written down here, it must never drift
-    assert RecorderOptions(width=128, height=96).folder_name == "small-s0-128x96-a7bafc6a"
+    assert replace(LEGACY_OPTIONS, width=128, height=96).folder_name == "small-s0-128x96-a7bafc6a"
+    # today's defaults (free views) are the quickstart's data, as mulvprl-train records them
+    assert RecorderOptions(width=128, height=96).folder_name == "small-s0-128x96-b629baf0"
 
 
 @pytest.mark.parametrize(
@@ -103,7 +105,9 @@ def test_a_recording_with_other_options_is_refused_naming_folder_and_keys(tmp_pa
     recorded = RecorderOptions.from_mapping({"free_view_share": 0.3, "randomise": {"noise": 2}})
     write_recording(tmp_path, recorded, {})
     check_recording(tmp_path, recorded)  # the same options pass
-    asked = RecorderOptions.from_mapping({"randomise": {"noise": 2, "textures": True}})
+    asked = RecorderOptions.from_mapping(
+        {"free_view_share": 0.0, "randomise": {"noise": 2, "textures": True}}
+    )
     with pytest.raises(MulvprlError) as error:
         check_recording(tmp_path, asked, where="data.simulate")
     text = str(error.value)
@@ -115,10 +119,13 @@ def test_a_recording_with_other_options_is_refused_naming_folder_and_keys(tmp_pa
     with pytest.raises(MulvprlError, match=r"recording\.json: unreadable"):
         check_recording(tmp_path, recorded)
     (tmp_path / "recording.json").unlink()
-    # recorded before the options existed: fine for the defaults, refused for any lever
+    # recorded before the options existed: fine for LEGACY_OPTIONS, refused for any lever, free
+    # views (today's default) included
     with pytest.raises(MulvprlError, match=r"holds no recording\.json.*without free_view_share"):
         check_recording(tmp_path, recorded)
     with pytest.warns(UserWarning, match=r"taken as recorded with the default options"):
+        check_recording(tmp_path, replace(LEGACY_OPTIONS, scale="tiny"))
+    with pytest.raises(MulvprlError, match=r"holds no recording\.json.*without free_view_share"):
         check_recording(tmp_path, RecorderOptions(scale="tiny"))
 
 

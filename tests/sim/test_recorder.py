@@ -2,6 +2,7 @@ import hashlib
 import json
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import cv2
@@ -11,7 +12,14 @@ from shared import compose_app
 
 from mulvprl.apps import simulate
 from mulvprl.errors import MulvprlError
-from mulvprl.sim import ExpertPilot, Pose, distance_ahead, named_world, record_dataset
+from mulvprl.sim import (
+    LEGACY_OPTIONS,
+    ExpertPilot,
+    Pose,
+    distance_ahead,
+    named_world,
+    record_dataset,
+)
 from mulvprl.sim import recorder as recorder_module
 
 SPLITS = ("training", "validation", "testing")
@@ -126,8 +134,9 @@ def content_digest(root: Path) -> str:
     return h.hexdigest()
 
 
-def test_default_options_record_what_mulvprl_recorded_before_them(tmp_path):
-    summary = _record(tmp_path / "data", image_format="png")
+def test_legacy_options_record_what_mulvprl_recorded_before_them(tmp_path):
+    legacy = replace(LEGACY_OPTIONS, scale="tiny", width=64, height=48, image_format="png")
+    summary = record_dataset(tmp_path / "data", options=legacy, progress=False)
     assert content_digest(tmp_path / "data") == BEFORE_THE_OPTIONS
     recording = json.loads((tmp_path / "data" / "recording.json").read_text())
     assert recording["options"] == summary.options.as_dict()

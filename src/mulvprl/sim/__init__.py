@@ -25,6 +25,7 @@ from mulvprl.sim.flights import (
 )
 from mulvprl.sim.layout import Layout
 from mulvprl.sim.options import (
+    LEGACY_OPTIONS,
     RECORDING_FILE,
     Randomise,
     RecorderOptions,
@@ -57,6 +58,7 @@ __all__ = [
     "CAMERA_RATE_HZ",
     "COLLISION_THRESHOLD",
     "EXPLORATION",
+    "LEGACY_OPTIONS",
     "MAX_YAW_RATE",
     "NAMED_WORLDS",
     "RECORDING_FILE",

@@ -27,7 +27,7 @@ from mulvprl.sim.camera import Camera
 from mulvprl.sim.dynamics import Pose
 from mulvprl.sim.expert import ExpertPilot
 from mulvprl.sim.flights import CollisionRule, Flight, distance_ahead
-from mulvprl.sim.options import RECORDING_FILE, Randomise, RecorderOptions
+from mulvprl.sim.options import RECORDING_FILE, Randomise
 from mulvprl.sim.randomise import vary_view
 
 # The recorder's writer and atomic folder: a DAgger experiment is what the recorder would write
@@ -83,29 +83,6 @@ def labelled_flights(
         Flight(name, "steering", poses, speeds, steer),
         Flight(name, "collision", poses, speeds, coll, distance_ahead=ahead),
     )
-
-
-def collision_rule(options: RecorderOptions) -> CollisionRule:
-    """The collision rule a dataset recorded with `options` labels by."""
-    return CollisionRule(
-        kind=options.collision_label,
-        threshold_m=options.collision_threshold_m,
-        ttc_s=options.ttc_s,
-        speed_mps=options.flight_speed_mps,
-    )
-
-
-def recorded_options(root: Path) -> RecorderOptions | None:
-    """The options ROOT/recording.json says the dataset was recorded with (None: no such file,
-    a dataset of before the recorder had options or not the simulator's)."""
-    path = Path(root) / RECORDING_FILE
-    if not path.is_file():
-        return None
-    try:
-        options = json.loads(path.read_text())["options"]
-    except (ValueError, KeyError, TypeError) as error:
-        raise MulvprlError(f"{path}: unreadable ({error})") from error
-    return RecorderOptions.from_mapping(options, where=f"{path}: ")
 
 
 @dataclass(frozen=True)

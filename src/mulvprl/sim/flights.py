@@ -12,6 +12,7 @@ from mulvprl.sim.expert import ExpertPilot
 from mulvprl.sim.world import World
 
 COLLISION_THRESHOLD = 1.0  # metres ahead within the body's width
+TTC_S = 2.5  # seconds to contact, for the `ttc` rule
 FREE_VIEW_AHEAD = 3.0  # metres free ahead, at least, where a free-view flight starts
 RECOVERY_START = (0.8, 2.5)  # metres to the wall or obstacle a recovery flight starts facing
 
@@ -68,7 +69,7 @@ class CollisionRule:
 
     kind: str = "distance"
     threshold_m: float = COLLISION_THRESHOLD
-    ttc_s: float = 2.5
+    ttc_s: float = TTC_S
     speed_mps: float | None = None
 
     def labels(self, ahead: np.ndarray, speeds: np.ndarray) -> np.ndarray:

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from mulvprl.errors import MulvprlError
+from mulvprl.sim.flights import COLLISION_THRESHOLD, TTC_S, CollisionRule
 from mulvprl.sim.worlds import WORLD_MIX
 from mulvprl.tasks import SPLITS, TESTING
 
@@ -107,25 +108,30 @@ class RecorderOptions:
     height: int = 244
     image_format: str = "jpg"
     collision_label: str = "distance"
-    collision_threshold_m: float = 1.0
-    ttc_s: float = 2.5
+    collision_threshold_m: float = COLLISION_THRESHOLD
+    ttc_s: float = TTC_S
     flight_speed_mps: float | None = None
-    free_view_share: float = 0.0
+    # 0.3 since the held-out suite's lever screen (docs/experiments/): without free views the
+    # models read long free views as collisions and halted. LEGACY_OPTIONS records without them.
+    free_view_share: float = 0.3
     randomise: Randomise = field(default_factory=Randomise)
     apply_to: tuple[str, ...] = tuple(s for s in SPLITS if s != TESTING)
     world_mix: tuple[float, float, float] = WORLD_MIX
     recovery_share: float = 0.0
 
     @classmethod
-    def from_mapping(cls, values: Mapping[str, Any], where: str = "") -> RecorderOptions:
+    def from_mapping(
+        cls, values: Mapping[str, Any], where: str = "", defaults: RecorderOptions | None = None
+    ) -> RecorderOptions:
         """Options from a plain mapping (a config node); unknown keys and bad values are user
-        errors naming `where` + the key. Missing keys take the defaults."""
+        errors naming `where` + the key. Missing keys take `defaults`' values (the class's own
+        defaults where None)."""
         known = {f.name for f in fields(cls)}
         for key in values:
             if key not in known:
                 expected = ", ".join(sorted(known))
                 raise MulvprlError(f"{where}{key}: not a recorder option; expected {expected}")
-        v = dict(values)
+        v = {**asdict(defaults or cls()), **values}
         options = cls(
             scale=_choice(v, "scale", SCALE_NAMES, where),
             seed=_integer(v, "seed", 0, where),
@@ -165,13 +171,29 @@ class RecorderOptions:
         """`<scale>-s<seed>-<W>x<H>-<key>`: readable, and unique to the options."""
         return f"{self.scale}-s{self.seed}-{self.width}x{self.height}-{self.key}"
 
+    @property
+    def collision_rule(self) -> CollisionRule:
+        """The rule a dataset recorded with these options labels its collision frames by."""
+        return CollisionRule(
+            kind=self.collision_label,
+            threshold_m=self.collision_threshold_m,
+            ttc_s=self.ttc_s,
+            speed_mps=self.flight_speed_mps,
+        )
+
     def changes(self) -> dict[str, Any]:
-        """The levers (flattened, `randomise.<factor>`) that differ from their defaults; scale,
-        seed, size and image format, which every dataset names, left out."""
-        diff = differences(RecorderOptions().as_dict(), self.as_dict(), keep="new")
+        """The levers (flattened, `randomise.<factor>`) that differ from the recorder before it
+        had options (`LEGACY_OPTIONS`); scale, seed, size and image format, which every dataset
+        names, left out."""
+        diff = differences(LEGACY_OPTIONS.as_dict(), self.as_dict(), keep="new")
         named = ("scale", "seed", "width", "height", "image_format")
         return {k: v for k, v in diff.items() if k not in named}
 
+
+# What the recorder recorded before it had options (no free views), and so what a dataset
+# without recording.json holds: the baseline of `changes()` and `check_recording`, kept apart
+# from today's defaults so that such datasets are not read as free-view data.
+LEGACY_OPTIONS = RecorderOptions(free_view_share=0.0)
 
 # Options added after datasets were keyed by their options: left out of the key (and of
 # recording.json) at their default, so that every earlier dataset keeps its folder.
@@ -193,6 +215,20 @@ def write_recording(root: Path, options: RecorderOptions, summary: Mapping[str, 
     """ROOT/recording.json: the options, their key, and what was recorded per split."""
     record = {"key": options.key, "options": options.as_dict(), "splits": dict(summary)}
     (root / RECORDING_FILE).write_text(json.dumps(record, indent=1, sort_keys=True) + "\n")
+
+
+def recorded_options(root: Path) -> RecorderOptions | None:
+    """The options ROOT/recording.json says the dataset was recorded with (None: no such file,
+    a dataset of before the recorder had options or not the simulator's). Options added later
+    than the file take the value that recorded what it holds (`LEGACY_OPTIONS`)."""
+    path = Path(root) / RECORDING_FILE
+    if not path.is_file():
+        return None
+    try:
+        options = json.loads(path.read_text())["options"]
+    except (ValueError, KeyError, TypeError) as error:
+        raise MulvprlError(f"{path}: unreadable ({error})") from error
+    return RecorderOptions.from_mapping(options, where=f"{path}: ", defaults=LEGACY_OPTIONS)
 
 
 def check_recording(root: Path, options: RecorderOptions, where: str = "options") -> None:
@@ -236,26 +272,22 @@ def _flatten(d: Mapping, prefix: str = "") -> dict[str, Any]:
     return out
 
 
-def _value(v: Mapping, key: str) -> Any:
-    return v[key] if key in v else getattr(RecorderOptions(), key)
-
-
 def _choice(v: Mapping, key: str, allowed: tuple[str, ...], where: str) -> str:
-    value = _value(v, key)
+    value = v[key]
     if value not in allowed:
         raise MulvprlError(f"{where}{key}={value!r}: expected one of {', '.join(allowed)}")
     return str(value)
 
 
 def _integer(v: Mapping, key: str, low: int, where: str) -> int:
-    value = _value(v, key)
+    value = v[key]
     if isinstance(value, bool) or not isinstance(value, int) or value < low:
         raise MulvprlError(f"{where}{key}={value!r}: expected an integer >= {low}")
     return int(value)
 
 
 def _number(v: Mapping, key: str, limits: tuple[float, float], where: str) -> float:
-    value = _value(v, key)
+    value = v[key]
     number = isinstance(value, int | float) and not isinstance(value, bool)
     if not number or not limits[0] <= float(value) <= limits[1]:
         raise MulvprlError(f"{where}{key}={value!r}: expected a number in {list(limits)}")
@@ -269,14 +301,14 @@ def _optional_number(v: Mapping, key: str, limits: tuple[float, float], where: s
 
 
 def _splits(v: Mapping, key: str, where: str) -> tuple[str, ...]:
-    value = _value(v, key)
+    value = v[key]
     if isinstance(value, str) or not isinstance(value, Sequence) or not set(value) <= set(SPLITS):
         raise MulvprlError(f"{where}{key}={value!r}: expected a list of splits out of {SPLITS}")
     return tuple(s for s in SPLITS if s in value)  # a set: order and repeats do not matter
 
 
 def _mix(v: Mapping, key: str, where: str) -> tuple[float, float, float]:
-    value = _value(v, key)
+    value = v[key]
     ok = not isinstance(value, str) and isinstance(value, Sequence) and len(value) == 3
     ok = ok and all(isinstance(x, int | float) and not isinstance(x, bool) for x in value)
     if not ok or min(value) < 0 or abs(sum(value) - 1.0) > 1e-6:

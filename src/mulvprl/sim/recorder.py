@@ -352,7 +352,7 @@ def _record_split(
     back_share = options.recovery_share if varied else 0.0
     view_rng, free_rng = np.random.default_rng(view_seq), np.random.default_rng(free_seq)
     back_rng = np.random.default_rng(back_seq)
-    rule = _rule(options)
+    rule = options.collision_rule
     mix = options.world_mix if varied else WORLD_MIX
     steer_worlds, coll_worlds = _split_worlds(
         split, plan, world_seq, randomise, world_lever_seq, mix
@@ -431,15 +431,6 @@ def _record_split(
         free_view_positive=free[2],
         recovery_experiments=back[0],
         recovery_frames=back[1],
-    )
-
-
-def _rule(options: RecorderOptions) -> CollisionRule:
-    return CollisionRule(
-        kind=options.collision_label,
-        threshold_m=options.collision_threshold_m,
-        ttc_s=options.ttc_s,
-        speed_mps=options.flight_speed_mps,
     )
 
 
