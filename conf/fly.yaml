@@ -5,6 +5,11 @@
 #   mulvprl-fly -m ckpt=A.ckpt,B.ckpt world=corridor1,corridor2 seed=0,1,2   # a Table-7 analogue
 #   mulvprl-fly ckpt=A.ckpt suite=heldout flight_seeds=[0,1]                 # the held-out suite
 defaults:
+  # Algorithm 2 as the authors' script flies it (SPEC §5; ControllerParams), the flight limits and
+  # scoring (FlightLimits) and the camera (CameraOptions): the library's defaults, conf/schemas.py.
+  - options/controller@controller
+  - options/limits@limits
+  - options/camera@camera
   - _self_
   - paths: default
   # The references (expert, straight) fly at the frame size the simulator's data config trains at.
@@ -23,24 +28,13 @@ streams: null       # suite: flights stepped together by the policy (null: all o
 noise: true         # the recorder's camera noise and the dynamics' process noise
 warmup: zeros       # window before k*n+1 frames: zeros (authors' script) | repeat (first frame)
 streaming: true     # false: re-encode the whole window every frame (same outputs, slower)
-controller:         # Algorithm 2 as the authors' script flies it (SPEC §5); v_max 0.3 in Corridor 2
-  alpha: 0.2            # low-pass gain per alpha_period_s, applied per camera frame (10 Hz) as
-  alpha_period_s: 0.2   #   1-(1-alpha)^(dt/period): the script's 0.2 per 0.2 s (its 5 Hz step)
-  v_max: 0.2
-  s_max_deg: 40.0
-  stop_threshold: null  # null: the script's plain law; 0.5: speed target 0 at p_coll >= 0.5
-limits:
-  max_time_s: 600.0
-  trap_time_s: 20.0     # trapped: less than trap_progress_m along the free space in this time
-  trap_progress_m: 0.5
-  goal_zone_m: 2.0      # reached_end: progress along the centreline >= its length - this
-  exploration_time_s: 120.0   # exploration worlds of a suite: flown this long
-  trap_window_s: 5.0    # exploration: a step moved < trap_progress_m over this window is trapped
-  max_trapped_share: 0.25     # explored: no collision and trapped at most this share of the time
-camera:             # null size: the policy's training frame size (references: reference_data's)
-  width: null
-  height: null
-  noise_std: 2.0
+# controller.*: alpha (low-pass gain per alpha_period_s, applied per camera frame as
+#   1-(1-alpha)^(dt/period)), alpha_period_s, v_max (0.3 in the paper's Corridor 2), s_max_deg,
+#   stop_threshold (null: the script's plain law; 0.5: speed target 0 at p_coll >= 0.5).
+# limits.*: max_time_s, trap_time_s and trap_progress_m (trapped), goal_zone_m (reached_end),
+#   exploration_time_s, trap_window_s, max_trapped_share (explored); docs/flight.md.
+# camera.*: width, height (null: the policy's training frame size; references: reference_data's),
+#   noise_std (the recorder's sensor noise).
 video: null         # null | mp4 | gif: the camera view with the predictions
 threads: 1          # torch CPU threads
 system: null        # filled from the checkpoint; here so that mulvprl-compare reads flight runs

@@ -17,10 +17,10 @@ from torch import nn
 from mulvprl.control import ControllerParams, FlightLimits, FlightRecord, policy_from_trained
 from mulvprl.control.lockstep import CameraPilots, FlightSpec, fly_suite
 from mulvprl.errors import MulvprlError
-from mulvprl.sim import Camera, World
+from mulvprl.sim import BASE_NOISE_STD, Camera, World
 
 SUCCESS, PROGRESS = "val/flight_success", "val/flight_progress"
-GOAL_ZONE_M = 2.0
+GOAL_ZONE_M = FlightLimits().goal_zone_m  # scored as mulvprl-fly scores an arrival
 
 
 @dataclass(frozen=True)
@@ -60,7 +60,7 @@ def fly_module(
     lockstep (one batched policy call per step), with the recorder's camera at the data's frame
     size and sensor noise drawn from `seed + i` for world i."""
     policy = policy_from_trained(module, data, streams=len(worlds))
-    camera = Camera(width=int(data["width"]), height=int(data["height"]), noise_std=2.0)
+    camera = Camera(width=int(data["width"]), height=int(data["height"]), noise_std=BASE_NOISE_STD)
     limits = FlightLimits(max_time_s=time_limit_s, goal_zone_m=goal_zone_m)
     flights = [FlightSpec(world, seed + i) for i, world in enumerate(worlds)]
     records = fly_suite(flights, CameraPilots(policy), camera, controller, limits)

@@ -14,7 +14,7 @@ last_checkpoint:
   every_n_train_steps: 50
 # Named after the stage by the app ("contrastive · epoch 3/3").
 progress_bar:
-  _target_: mulvprl.apps.console.StageProgressBar
+  _target_: mulvprl.training.console.StageProgressBar
   _partial_: true
 learning_rate:
   _target_: lightning.pytorch.callbacks.LearningRateMonitor

@@ -1,4 +1,4 @@
 # Each entry is completed by the app with the stage's folder (save_dir) and name.
 csv:
-  _target_: mulvprl.apps.loggers.HistoryCSVLogger
+  _target_: mulvprl.training.loggers.HistoryCSVLogger
   _partial_: true

@@ -10,17 +10,23 @@ of the checkpointed segments and the largest segment's own activations are alive
 from __future__ import annotations
 
 import copy
-from collections.abc import Callable
+import logging
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
+import lightning.pytorch as pl
 import torch
+from lightning.pytorch.accelerators import CPUAccelerator
 from torch import nn
 
+from mulvprl.allocator import return_freed_memory
 from mulvprl.errors import MulvprlError
 from mulvprl.models import checkpointing
 from mulvprl.models.checkpointing import Checkpointable, running_stats_frozen
 
+log = logging.getLogger(__name__)
 GIB = 2**30
 PROBE_BATCH = 4  # 3 steering sequences and 1 collision sequence
 MODES = ("auto", "always", "never")
@@ -28,6 +34,17 @@ MODES = ("auto", "always", "never")
 
 class MemoryBudgetError(MulvprlError):
     """A training configuration whose estimated peak memory exceeds the budget or the machine."""
+
+
+@dataclass(frozen=True)
+class MemoryOptions:
+    """Host memory on CPU (`memory.*`): before each stage the peak of a training step is
+    estimated; above `budget_gb` (or the memory available) the encoders recompute their
+    activations in the backward pass instead of keeping them (`checkpointing`: auto | always |
+    never), and a step that still does not fit stops with a one-line error before training."""
+
+    budget_gb: float = 16.0
+    checkpointing: str = "auto"
 
 
 @dataclass(frozen=True)
@@ -212,3 +229,34 @@ def _status_kib(path: Path, field: str) -> int:
     except OSError:
         pass
     return 0
+
+
+def fit_in_memory(
+    module: pl.LightningModule,
+    trainer: pl.Trainer,
+    datamodule: Any,
+    data: Mapping[str, Any],
+    options: MemoryOptions,
+    what: str,
+    keep_freed: bool = False,
+) -> None:
+    """On CPU: checkpoint the encoders' activations where a training step on `data`'s batches
+    (batch_size, history + 1 frames, future) would exceed the budget (shared by the processes of
+    a run), or stop before training where even that does not fit. `keep_freed`: the allocator
+    keeps freed memory (mulvprl.allocator), which recomputation would fragment."""
+    if not isinstance(trainer.accelerator, CPUAccelerator):
+        return
+    height, width = datamodule.image_size
+    cache = datamodule.frame_cache_bytes() if hasattr(datamodule, "frame_cache_bytes") else 0
+    frames = int(data["history"]) + 1
+    estimated = estimate(
+        module, int(data["batch_size"]), frames, (height, width), bool(data["future"]), cache
+    )
+    budget = options.budget_gb / max(1, trainer.num_devices)
+    on = plan_checkpointing(module, estimated, budget, options.checkpointing, what)
+    if on and keep_freed:
+        return_freed_memory()  # a heap without mmap fragments under recomputation
+    log.info(
+        f"{what}: estimated peak memory {estimated.total(on) / GIB:.1f} GiB"
+        + (f" with activation checkpointing ({estimated.total() / GIB:.1f} without)" if on else "")
+    )

@@ -9,7 +9,7 @@ import lightning.pytorch as pl
 import torch
 from lightning.pytorch.demos.boring_classes import BoringModel
 
-from mulvprl.apps import train as train_app
+from mulvprl import training
 from mulvprl.lightning_modules import BestCheckpoint
 
 SCORES = [3.0, 1.0, 2.0, 0.5, 0.7]  # val/x per epoch; the best is epoch 1, then epoch 3
@@ -83,7 +83,7 @@ def test_without_a_monitor_best_ckpt_is_the_last_epoch(tmp_path: Path) -> None:
 def test_run_names_each_stages_best_as_best_ckpt(compose_train, tmp_path: Path) -> None:
     cfg = compose_train("debug=smoke", "report=false")
     run_dir = tmp_path / "run"
-    metrics = train_app.train(cfg, run_dir)
+    metrics = training.train_stages(cfg, run_dir)
     for stage in ("contrastive", "head"):
         (numbered,) = (run_dir / stage).glob("best-*.ckpt")
         stable = run_dir / stage / "best.ckpt"

@@ -76,7 +76,7 @@ def test_train_log_has_the_whole_log_without_progress_bars(tiny_run: dict) -> No
 
 
 def test_progress_bar_names_the_stage() -> None:
-    from mulvprl.apps.console import StageProgressBar
+    from mulvprl.training.console import StageProgressBar
 
     bar = StageProgressBar(stage="contrastive")
 

@@ -11,10 +11,13 @@ import pytest
 import torch
 from shared import compose_config
 
-from mulvprl.apps import train as train_app
+from mulvprl import training
 from mulvprl.datamodules.layout import read_split
 from mulvprl.errors import MulvprlError
 from mulvprl.tasks import TRAINING
+from mulvprl.training import dagger
+from mulvprl.training.console import PhaseTimer
+from mulvprl.training.sim_data import recorder_options
 
 DAGGER = (
     "debug=smoke",
@@ -43,7 +46,7 @@ def test_one_dagger_round_end_to_end_and_resumed(
 ) -> None:
     cfg = compose_train(*DAGGER)
     run_dir = tmp_path / "run"
-    metrics = train_app.locked_train(cfg, run_dir, train_app.PhaseTimer(), "train.log")
+    metrics = training.train_run(cfg, run_dir, log_file="train.log")
     data = run_dir / "round1" / "data"
     names = {t.name for t in read_split(data, TRAINING)}
     base = {t.name for t in read_split(tiny_sim_root, TRAINING)}
@@ -68,8 +71,8 @@ def test_one_dagger_round_end_to_end_and_resumed(
     (run_dir / "round1" / "head" / "done.json").unlink(missing_ok=True)
     written = (data / "dagger.json").stat().st_mtime_ns
     fitted = fits(monkeypatch)
-    monkeypatch.setattr(train_app, "fly_visits", lambda *a, **k: pytest.fail("flew again"))
-    again = train_app.locked_train(cfg, run_dir, train_app.PhaseTimer(), "train.log")
+    monkeypatch.setattr(dagger, "fly_visits", lambda *a, **k: pytest.fail("flew again"))
+    again = training.train_run(cfg, run_dir, log_file="train.log")
     assert [Path(f).name for f in fitted] == ["head"] and "round1" in fitted[0]
     assert (data / "dagger.json").stat().st_mtime_ns == written
     assert again["dagger/frames"] == metrics["dagger/frames"]
@@ -81,7 +84,7 @@ def test_retrain_final_reuses_round_zeros_earlier_stages(
     cfg = compose_train(*DAGGER, "dagger.retrain=final", "dagger.worlds=1")
     run_dir = tmp_path / "run"
     fitted = fits(monkeypatch)
-    metrics = train_app.train_dagger(cfg, run_dir, train_app.PhaseTimer())
+    metrics = dagger.train_dagger(cfg, run_dir, dagger.DaggerOptions(**cfg.dagger), PhaseTimer())
     assert [Path(f).parts[-2:] for f in fitted] == [
         ("round0", "contrastive"),
         ("round0", "head"),
@@ -95,19 +98,17 @@ def test_dagger_needs_the_datasets_worlds(compose_train, tmp_path: Path) -> None
     # The tiny dataset's training worlds are those of scale=tiny, not of seed 1's small scale.
     cfg = compose_train(*DAGGER, "dagger.scale=small", "dagger.seed=1", "dagger.retrain=final")
     with pytest.raises(MulvprlError, match="not one of"):
-        train_app.train_dagger(cfg, tmp_path / "run", train_app.PhaseTimer())
+        dagger.train_dagger(cfg, tmp_path / "run", dagger.DaggerOptions(**cfg.dagger), PhaseTimer())
     with pytest.raises(MulvprlError, match=r"dagger\.retrain=some"):
-        train_app.train_dagger(
-            compose_train(*DAGGER, "dagger.retrain=some"), tmp_path / "x", train_app.PhaseTimer()
-        )
+        training.train_run(compose_train(*DAGGER, "dagger.retrain=some"), tmp_path / "x")
 
 
 def test_the_recorder_options_are_the_data_configs() -> None:
     cfg = compose_config(
         "data.root=/nowhere", "data.simulate.collision_label=ttc", "data.simulate.scale=tiny"
     )
-    options = train_app.recorder_options(cfg, "dagger")
+    options = recorder_options(cfg.data, "dagger", cfg.dagger.scale, cfg.dagger.seed)
     assert (options.scale, options.collision_label, options.width) == ("tiny", "ttc", 128)
     other = compose_config("data.root=/nowhere", "dagger.seed=3")
-    assert train_app.recorder_options(other, "dagger").seed == 3
-    assert train_app.recorder_options(other, "flight_validation").seed == 0
+    assert recorder_options(other.data, "dagger", None, other.dagger.seed).seed == 3
+    assert recorder_options(other.data, "flight_validation", None, None).seed == 0

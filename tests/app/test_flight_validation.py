@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import torch
 
-from mulvprl.apps import train as train_app
+from mulvprl import training
 from mulvprl.control import FlightRecord
 from mulvprl.errors import MulvprlError
 from mulvprl.lightning_modules.flight_validation import (
@@ -70,7 +70,7 @@ def test_flight_validation_logs_both_keys_and_monitors_stage_two(
 ) -> None:
     cfg = compose_train("debug=smoke", *FLIGHTS)
     run_dir = tmp_path / "run"
-    train_app.train(cfg, run_dir)
+    training.train_stages(cfg, run_dir)
     with open(run_dir / "head" / "csv" / "metrics.csv", newline="") as f:
         rows = [r for r in csv.DictReader(f) if r.get(PROGRESS)]
     assert len(rows) == 1  # one epoch: one validation
@@ -89,23 +89,26 @@ def test_flight_validation_logs_both_keys_and_monitors_stage_two(
 
 def test_monitor_false_keeps_the_stage_monitor(compose_train, tmp_path: Path) -> None:
     cfg = compose_train("debug=smoke", *FLIGHTS, "flight_validation.monitor=false")
-    train_app.train(cfg, tmp_path / "run")
+    training.train_stages(cfg, tmp_path / "run")
     best = torch.load(tmp_path / "run" / "head" / "best.ckpt", weights_only=False)
     states = [v for k, v in best["callbacks"].items() if k.startswith("BestCheckpoint")]
     assert states[0]["monitor"] == "val/loss"
+
+
+def flight_validation(cfg):
+    options = training.FlightValidationOptions(**cfg.flight_validation)
+    return training.sim_data.flight_validation(options, cfg.data, int(cfg.seed))
 
 
 def test_worlds_need_a_scale_or_names(compose_train, tmp_path: Path) -> None:
     # data.simulate=null and a dataset without recording.json: nothing says which worlds
     cfg = compose_train("flight_validation.enabled=true", f"data.root={tmp_path}")
     with pytest.raises(MulvprlError, match=r"flight_validation\.scale/seed"):
-        train_app.flight_validation(cfg)
+        flight_validation(cfg)
     # the tiny dataset's recording.json does
     recorded = compose_train("flight_validation.enabled=true")
-    assert [w.name for w in train_app.flight_validation(recorded).worlds] == [
-        "validation00-corridor"
-    ]
+    assert [w.name for w in flight_validation(recorded).worlds] == ["validation00-corridor"]
     named = compose_train("flight_validation.enabled=true", "flight_validation.worlds=[deadend]")
-    assert [w.name for w in train_app.flight_validation(named).worlds] == ["deadend"]
+    assert [w.name for w in flight_validation(named).worlds] == ["deadend"]
     tiny = compose_train(*FLIGHTS, "flight_validation.worlds=5")  # the split has 1
-    assert [w.name for w in train_app.flight_validation(tiny).worlds] == ["validation00-corridor"]
+    assert [w.name for w in flight_validation(tiny).worlds] == ["validation00-corridor"]

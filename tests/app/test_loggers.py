@@ -7,10 +7,10 @@ from pathlib import Path
 
 from omegaconf import OmegaConf
 
-from mulvprl.apps.loggers import LogJob, build_loggers
+from mulvprl.training.loggers import LogJob, build_loggers
 
 CONFIGS = {
-    "csv": {"_target_": "mulvprl.apps.loggers.HistoryCSVLogger", "_partial_": True},
+    "csv": {"_target_": "mulvprl.training.loggers.HistoryCSVLogger", "_partial_": True},
     "tensorboard": {
         "_target_": "lightning.pytorch.loggers.TensorBoardLogger",
         "_partial_": True,

@@ -7,21 +7,21 @@ from pathlib import Path
 
 import pytest
 
-from mulvprl import memory
-from mulvprl.apps import train as train_app
+from mulvprl import memory, training
 
 
 def test_quickstart_sizes_train_without_checkpointing(
     compose_train, tmp_path: Path, monkeypatch
 ) -> None:
     decisions = []
+    plan = memory.plan_checkpointing
 
     def spy(*args, **kwargs) -> bool:
-        decisions.append(memory.plan_checkpointing(*args, **kwargs))
+        decisions.append(plan(*args, **kwargs))
         return decisions[-1]
 
-    monkeypatch.setattr(train_app, "plan_checkpointing", spy)
-    train_app.train(compose_train("debug=smoke"), tmp_path / "run")
+    monkeypatch.setattr(memory, "plan_checkpointing", spy)
+    training.train_stages(compose_train("debug=smoke"), tmp_path / "run")
     assert decisions == [False, False]  # stage I and stage II
 
 
@@ -32,14 +32,14 @@ def test_checkpointed_training_runs_end_to_end(compose_train, tmp_path: Path) ->
         "memory.checkpointing=always",
         "trainer.limit_test_batches=null",  # the first batches hold collision frames only
     )
-    metrics = train_app.train(cfg, tmp_path / "run")
+    metrics = training.train_stages(cfg, tmp_path / "run")
     assert metrics["test/steer_rmse"] >= 0
 
 
 def test_a_run_that_cannot_fit_stops_before_training(compose_train, tmp_path: Path) -> None:
     cfg = compose_train("debug=smoke", "memory.budget_gb=0.01")
     with pytest.raises(memory.MemoryBudgetError) as info:
-        train_app.train(cfg, tmp_path / "run")
+        training.train_stages(cfg, tmp_path / "run")
     message = str(info.value)
     assert message.startswith("experiment=mulvprl data=sim stage contrastive: estimated peak")
     assert "memory.budget_gb=0.01" in message and "data.batch_size" in message

@@ -17,7 +17,7 @@ import pytest
 import torch
 from shared import train_command
 
-from mulvprl.apps import train as train_app
+from mulvprl import training
 from mulvprl.errors import CheckpointError, MulvprlError
 
 RUN = ("mulvprl", "sim")
@@ -149,13 +149,13 @@ def test_truncated_last_checkpoint_falls_back_to_an_older_one(
 ) -> None:
     cfg = compose_train("trainer.max_epochs=2", "trainer.limit_train_batches=3", "report=false")
     run_dir = tmp_path / "run"
-    train_app.train(cfg, run_dir)
+    training.train_stages(cfg, run_dir)
     # Pretend stage II crashed after a torn write of last.ckpt.
     (run_dir / "head" / "done.json").unlink()
     (run_dir / "metrics.json").unlink()
     last = run_dir / "head" / "last.ckpt"
     last.write_bytes(last.read_bytes()[:1000])
-    metrics = train_app.train(cfg, run_dir)
+    metrics = training.train_stages(cfg, run_dir)
     assert "test/steer_rmse" in metrics
     assert "unreadable checkpoint" in caplog.text and "last.ckpt" in caplog.text
 
@@ -176,7 +176,7 @@ def test_full_disk_while_checkpointing_keeps_the_previous_checkpoint(
 
     monkeypatch.setattr(torch, "save", save)
     with pytest.raises(CheckpointError, match="No space left on device"):
-        train_app.train(cfg, run_dir)
+        training.train_stages(cfg, run_dir)
     stage_files = sorted(p.name for p in (run_dir / "contrastive").glob("*ckpt*"))
     assert not [name for name in stage_files if name.endswith(".tmp")]
     torch.load(run_dir / "contrastive" / "last.ckpt", weights_only=True)  # still a good file

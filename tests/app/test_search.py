@@ -12,7 +12,7 @@ import pytest
 from omegaconf import OmegaConf
 from shared import train_command
 
-from mulvprl.apps import train as train_app
+from mulvprl import training
 from mulvprl.errors import MulvprlError
 
 
@@ -51,24 +51,22 @@ def test_trained_resumed_and_finished_runs_return_the_last_validation_value(
 ) -> None:
     cfg = compose_train("debug=smoke", "optimized_metric=val/steer_rmse")
     run_dir = tmp_path / "run"
-    train_app.train(cfg, run_dir)
-    value = train_app.optimized_value(cfg, run_dir)
+    training.train_stages(cfg, run_dir)
+    value = training.optimized_value(cfg, run_dir)
     logged = _last_logged(run_dir / "head" / "csv" / "metrics.csv", "val/steer_rmse")
     assert value == pytest.approx(logged, rel=1e-6) and value > 0
-    assert train_app.train(cfg, run_dir) and train_app.optimized_value(cfg, run_dir) == value
+    assert training.train_stages(cfg, run_dir) and training.optimized_value(cfg, run_dir) == value
     # Killed after the final stage's last checkpoint: the resumed fit validates nothing more, and
     # the value comes back from the checkpoint.
     (run_dir / "head" / "done.json").unlink()
     (run_dir / "metrics.json").unlink()
-    train_app.train(cfg, run_dir)
-    assert train_app.optimized_value(cfg, run_dir) == value
+    training.train_stages(cfg, run_dir)
+    assert training.optimized_value(cfg, run_dir) == value
 
 
 def test_unknown_optimized_metric_lists_the_stored_ones(compose_train, tmp_path: Path) -> None:
     run_dir = tmp_path / "run"
-    train_app.train(compose_train("debug=smoke"), run_dir)
-    assert train_app.optimized_value(compose_train("debug=smoke"), run_dir) is None
+    training.train_stages(compose_train("debug=smoke"), run_dir)
+    assert training.optimized_value(compose_train("debug=smoke"), run_dir) is None
     with pytest.raises(MulvprlError, match=r"optimized_metric=val/nope: .*val/loss"):
-        train_app.optimized_value(
-            compose_train("debug=smoke", "optimized_metric=val/nope"), run_dir
-        )
+        training.optimized_value(compose_train("debug=smoke", "optimized_metric=val/nope"), run_dir)

@@ -12,7 +12,7 @@ from hydra.utils import instantiate
 from shared import compose_config
 
 import mulvprl.conf
-from mulvprl.apps import train as train_app
+from mulvprl import training
 from mulvprl.errors import CheckpointError, find_user_error
 from mulvprl.resolvers import run_slug
 
@@ -34,7 +34,7 @@ def test_smoke_pipeline_writes_metrics(compose_train, tmp_path: Path) -> None:
     # Every test batch: the first two hold collision frames only.
     cfg = compose_train("debug=smoke", "trainer.limit_test_batches=null")
     run_dir = tmp_path / "run"
-    metrics = train_app.train(cfg, run_dir)
+    metrics = training.train_stages(cfg, run_dir)
     on_disk = json.loads((run_dir / "metrics.json").read_text())
     assert on_disk == metrics
     for key in REQUIRED:
@@ -56,7 +56,7 @@ def test_a_test_limited_to_its_first_batches_records_only_their_frames(
     compose_train, tmp_path: Path
 ) -> None:
     cfg = compose_train("debug=smoke")  # 2 test batches of 8
-    metrics = train_app.train(cfg, tmp_path / "run")
+    metrics = training.train_stages(cfg, tmp_path / "run")
     assert (metrics["test/frames_coll"], metrics["test/frames_steer"]) == (16, 0)
     everything = instantiate(cfg.data).scored_frames("testing")
     assert metrics["test/frames_hash"] != everything["frames_hash"]
@@ -66,19 +66,19 @@ def test_a_test_limited_to_its_first_batches_records_only_their_frames(
 def test_finished_run_is_not_retrained(compose_train, tmp_path: Path, monkeypatch) -> None:
     cfg = compose_train("debug=smoke")
     run_dir = tmp_path / "run"
-    first = train_app.train(cfg, run_dir)
+    first = training.train_stages(cfg, run_dir)
 
     def no_fit(*args, **kwargs):
         raise AssertionError("a finished run must not be trained again")
 
     monkeypatch.setattr(pl.Trainer, "fit", no_fit)
-    assert train_app.train(cfg, run_dir) == first
+    assert training.train_stages(cfg, run_dir) == first
 
 
 def test_frozen_backbone_is_unchanged_by_stage_two(compose_train, tmp_path: Path) -> None:
     cfg = compose_train("debug=smoke", "trainer.limit_train_batches=3")
     run_dir = tmp_path / "run"
-    metrics = train_app.train(cfg, run_dir)
+    metrics = training.train_stages(cfg, run_dir)
     stage_one = torch.load(metrics["checkpoints"]["contrastive"], weights_only=False)["state_dict"]
     stage_two = torch.load(run_dir / "head" / "last.ckpt", weights_only=False)["state_dict"]
     backbone = [k for k in stage_one if k.startswith("backbone.")]
@@ -120,17 +120,19 @@ def test_resume_after_crash_matches_uninterrupted_run(
         "report=false",
     )
     cfg = compose_train(*overrides)
-    reference = train_app.train(cfg, tmp_path / "reference")
+    reference = training.train_stages(cfg, tmp_path / "reference")
 
-    build = train_app.build_callbacks
+    build = training.stages.build_callbacks
     monkeypatch.setattr(
-        train_app, "build_callbacks", lambda *a, **k: [*build(*a, **k), CrashAfter(stage, steps)]
+        training.stages,
+        "build_callbacks",
+        lambda *a, **k: [*build(*a, **k), CrashAfter(stage, steps)],
     )
     with pytest.raises(Crash):
-        train_app.train(cfg, tmp_path / "resumed")
+        training.train_stages(cfg, tmp_path / "resumed")
     assert not (tmp_path / "resumed" / "metrics.json").exists()
-    monkeypatch.setattr(train_app, "build_callbacks", build)
-    resumed = train_app.train(cfg, tmp_path / "resumed")
+    monkeypatch.setattr(training.stages, "build_callbacks", build)
+    resumed = training.train_stages(cfg, tmp_path / "resumed")
 
     def weights(run: Path) -> dict[str, torch.Tensor]:
         return torch.load(run / "head" / "last.ckpt", weights_only=False)["state_dict"]
@@ -166,9 +168,9 @@ def test_stage_two_with_a_foreign_checkpoint_names_it(compose_train, tmp_path: P
 def test_trainer_overrides_apply_to_every_stage(compose_train) -> None:
     cfg = compose_train("trainer.max_epochs=3")
     for stage in cfg.stages.values():
-        assert train_app.stage_trainer_config(cfg, stage).max_epochs == 3
+        assert training.stages.stage_trainer_config(cfg, stage).max_epochs == 3
     cfg = compose_train()
-    epochs = [train_app.stage_trainer_config(cfg, s).max_epochs for s in cfg.stages.values()]
+    epochs = [training.stages.stage_trainer_config(cfg, s).max_epochs for s in cfg.stages.values()]
     assert epochs == [cfg.hp.contrastive.epochs, cfg.hp.head.epochs]
 
 
@@ -212,7 +214,7 @@ def test_real_dataset_configs_train_on_their_layout(tiny_sim_root: Path, tmp_pat
         "logger=csv",
         "~callbacks.progress_bar",
     )
-    metrics = train_app.train(cfg, tmp_path / "run")
+    metrics = training.train_stages(cfg, tmp_path / "run")
     assert metrics["data"] == data
     expected = {"hdin": 1_982_946, "dronet": 1_475_042}[data]  # Keras-style, SPEC §2
     assert metrics["params/total"] == expected
@@ -221,7 +223,7 @@ def test_real_dataset_configs_train_on_their_layout(tiny_sim_root: Path, tmp_pat
 def test_a_checkpoint_with_the_old_image_size_key_still_loads(compose_train, tmp_path) -> None:
     from mulvprl.checkpoints import load_trained
 
-    metrics = train_app.train(compose_train("debug=smoke"), tmp_path / "run")
+    metrics = training.train_stages(compose_train("debug=smoke"), tmp_path / "run")
     checkpoint = torch.load(metrics["checkpoints"]["head"], weights_only=True)
     checkpoint["mulvprl"]["config"]["data"]["image_size"] = [48, 64]
     old = tmp_path / "old.ckpt"
@@ -233,7 +235,7 @@ def test_checkpoint_alone_rebuilds_the_trained_system(compose_train, tmp_path: P
     from mulvprl.checkpoints import load_trained
 
     cfg = compose_train("debug=smoke")
-    metrics = train_app.train(cfg, tmp_path / "run")
+    metrics = training.train_stages(cfg, tmp_path / "run")
     trained = load_trained(metrics["checkpoints"]["head"])
     assert trained.stage == "head" and trained.config.system == "mulvprl"
     saved = torch.load(metrics["checkpoints"]["head"], weights_only=True)["state_dict"]

@@ -6,7 +6,7 @@ from pathlib import Path
 
 from shared import TINY_SIZE, compose_config
 
-from mulvprl.apps import train as train_app
+from mulvprl import training
 
 
 def train_tiny(tiny_sim_root: Path, out: Path, *overrides: str) -> Path:
@@ -24,5 +24,5 @@ def train_tiny(tiny_sim_root: Path, out: Path, *overrides: str) -> Path:
         "debug=smoke",
         *overrides,
     )
-    metrics = train_app.train(cfg, out / "run")
+    metrics = training.train_stages(cfg, out / "run")
     return Path(metrics["checkpoints"]["head"])

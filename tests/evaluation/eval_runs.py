@@ -9,7 +9,7 @@ from shared import TINY_SIZE, compose_app
 
 def train_tiny(tiny_sim_root: Path, tmp: Path, *overrides: str) -> dict:
     """Train a smoke run whose test step sees every test sample; its metrics, dir, checkpoint."""
-    from mulvprl.apps.train import train
+    from mulvprl.training import train_stages as train
 
     cfg = compose_app(
         "train",

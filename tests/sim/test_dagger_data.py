@@ -12,7 +12,6 @@ import pytest
 from shared import TINY_SIZE
 
 from mulvprl.control import Prediction
-from mulvprl.control.dagger import DaggerFlights, flight_starts, fly_visits
 from mulvprl.datamodules.layout import read_split
 from mulvprl.errors import MulvprlError
 from mulvprl.sim import (
@@ -35,6 +34,7 @@ from mulvprl.sim.dagger import (
 from mulvprl.sim.options import RANDOMISE_ALL, RECORDING_FILE, recorded_options
 from mulvprl.sim.recorder import dataset_worlds
 from mulvprl.tasks import SPLITS, TRAINING
+from mulvprl.training.dagger import DaggerOptions, flight_starts, fly_visits
 
 WORLDS = dataset_worlds("tiny", 0)[TRAINING]
 CAMERA = Camera(width=TINY_SIZE[0], height=TINY_SIZE[1], noise_std=2.0)
@@ -55,7 +55,7 @@ class ConstantPolicy:
 
 @pytest.fixture(scope="module")
 def visits() -> list[VisitedStates]:
-    flights = DaggerFlights(flights_per_world=2, time_limit_s=4.0, trap_time_s=2.0)
+    flights = DaggerOptions(flights_per_world=2, time_limit_s=4.0, trap_time_s=2.0)
     return fly_visits(ConstantPolicy(3, steer=0.4), WORLDS, CAMERA, flights, seed=[0, 1])
 
 
@@ -84,7 +84,11 @@ def test_visited_states_are_flown_from_the_start_and_from_the_centreline(visits)
     for v in visits:
         assert len(v) == len(v.speeds) >= 10 and v.speeds[0] == 0.0
     again = fly_visits(
-        ConstantPolicy(3, 0.4), WORLDS, CAMERA, DaggerFlights(2, 4.0, 2.0), seed=[0, 1]
+        ConstantPolicy(3, 0.4),
+        WORLDS,
+        CAMERA,
+        DaggerOptions(flights_per_world=2, time_limit_s=4.0, trap_time_s=2.0),
+        seed=[0, 1],
     )
     assert all(np.array_equal(a.poses, b.poses) for a, b in zip(again, visits, strict=True))
 

@@ -14,7 +14,7 @@ from hydra.utils import instantiate
 from shared import TINY_SIZE, compose_config
 from systems_table import SYSTEMS, TINY_OVERRIDES
 
-from mulvprl.apps import train as train_app
+from mulvprl import training
 from mulvprl.control import StreamingPolicy
 from mulvprl.datamodules import frames_record, read_split
 from mulvprl.models import count_parameters
@@ -203,7 +203,7 @@ def test_smoke_pipeline_writes_metrics(compose_train, tmp_path: Path, name: str)
     overrides = ("debug=smoke", "trainer.limit_test_batches=1.0", *TINY_OVERRIDES.get(name, ()))
     cfg = compose_train(f"experiment={name}", *overrides)
     run_dir = tmp_path / "run"
-    metrics = train_app.train(cfg, run_dir)
+    metrics = training.train_stages(cfg, run_dir)
     assert json.loads((run_dir / "metrics.json").read_text()) == metrics
     assert metrics["system"] == name
     assert metrics["params/total"] >= metrics["params/trainable"] > 0
@@ -227,6 +227,8 @@ LAYOUTS = {"hdin": (), "dronet": ("data.crop=null",)}
 @pytest.mark.parametrize("name", sorted(SYSTEMS))
 def test_smoke_pipeline_on_dataset_layouts(compose_train, tmp_path: Path, name, data) -> None:
     overrides = (f"data={data}", "debug=smoke", *LAYOUTS[data], *TINY_OVERRIDES.get(name, ()))
-    metrics = train_app.train(compose_train(f"experiment={name}", *overrides), tmp_path / "run")
+    metrics = training.train_stages(
+        compose_train(f"experiment={name}", *overrides), tmp_path / "run"
+    )
     assert metrics["data"] == data
     assert metrics["params/total"] > 0

@@ -5,10 +5,9 @@ from pathlib import Path
 from omegaconf import DictConfig, OmegaConf
 
 from mulvprl.apps.cli import check_writable, hydra_app
+from mulvprl.conf.schemas import SIMULATE_APP_KEYS
 from mulvprl.errors import exit_on_user_error
 from mulvprl.sim import RecorderOptions, record_dataset
-
-APP_KEYS = ("out", "overwrite", "progress", "pictures")  # the rest are the recorder's options
 
 
 @hydra_app("simulate")
@@ -16,7 +15,7 @@ def main(cfg: DictConfig) -> None:
     with exit_on_user_error():
         values = OmegaConf.to_container(cfg, resolve=True)
         options = RecorderOptions.from_mapping(
-            {k: v for k, v in values.items() if k not in APP_KEYS}
+            {k: v for k, v in values.items() if k not in SIMULATE_APP_KEYS}
         )
         # The dataset is built in a sibling folder of `out` and renamed into place.
         check_writable(Path(cfg.out).parent, "out")

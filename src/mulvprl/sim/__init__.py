@@ -1,7 +1,7 @@
 """The built-in indoor flight simulator (numpy + OpenCV): worlds, camera, expert, recorder, and
 the held-out flight suite."""
 
-from mulvprl.sim.camera import Camera
+from mulvprl.sim.camera import BASE_NOISE_STD, Camera, CameraOptions
 from mulvprl.sim.dynamics import (
     BODY_RADIUS,
     CAMERA_RATE_HZ,
@@ -66,7 +66,9 @@ __all__ = [
     "SCALES",
     "SUITES",
     "WORLD_KINDS",
+    "BASE_NOISE_STD",
     "Camera",
+    "CameraOptions",
     "CollisionRule",
     "DatasetSummary",
     "DroneState",

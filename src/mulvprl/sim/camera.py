@@ -16,6 +16,8 @@ from mulvprl.errors import MulvprlError
 from mulvprl.sim.dynamics import Pose
 from mulvprl.sim.world import World
 
+BASE_NOISE_STD = 2.0  # grey levels: the recorder's camera without randomisation
+
 
 @dataclass(eq=False)
 class Camera:
@@ -158,3 +160,20 @@ class Camera:
         y, x = rng.integers(0, self.height), rng.integers(0, self.width)
         noisy = image + self._noise[y : y + self.height, x : x + self.width]
         return np.clip(noisy, 0, 255).astype(np.uint8)
+
+
+@dataclass(frozen=True)
+class CameraOptions:
+    """The camera a policy flies with (`camera.*` of mulvprl-fly): `width` × `height` (None: the
+    policy's training frame size) and the recorder's sensor noise, so that flights see frames as
+    the training data were recorded."""
+
+    width: int | None = None
+    height: int | None = None
+    noise_std: float = BASE_NOISE_STD
+
+    def camera(self, native: tuple[int, int]) -> Camera:
+        """The camera, at `native` (W, H) where no size is set."""
+        width = int(self.width or native[0])
+        height = int(self.height or native[1])
+        return Camera(width=width, height=height, noise_std=float(self.noise_std))

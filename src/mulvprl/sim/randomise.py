@@ -10,13 +10,10 @@ import dataclasses
 
 import numpy as np
 
-from mulvprl.sim.camera import Camera
+from mulvprl.sim.camera import BASE_NOISE_STD, Camera
 from mulvprl.sim.options import Randomise
 from mulvprl.sim.textures import Lighting, atlas, floor_texture
 from mulvprl.sim.world import World
-
-BASE_NOISE_STD = 2.0  # grey levels: the recorder's camera without randomisation
-
 
 def world_variation(rng: np.random.Generator, r: Randomise) -> tuple[float, np.random.Generator]:
     """(width scale, clutter rng) of one procedural world."""

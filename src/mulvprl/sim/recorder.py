@@ -26,7 +26,8 @@ from mulvprl.sim.flights import (
 )
 from mulvprl.sim.options import Randomise, RecorderOptions, write_recording
 from mulvprl.sim.pictures import contact_sheet, draw_map
-from mulvprl.sim.randomise import BASE_NOISE_STD, vary_view, world_variation
+from mulvprl.sim.camera import BASE_NOISE_STD
+from mulvprl.sim.randomise import vary_view, world_variation
 from mulvprl.sim.world import World
 from mulvprl.sim.worlds import WORLD_KINDS, WORLD_MIX, generate_world, named_world
 from mulvprl.tasks import COLL_FILE, SPLITS, STEER_FILE, TESTING, TRAINING, VALIDATION

@@ -1,0 +1,93 @@
+"""What a training shows while it runs: stage-named progress bars, one model summary per stage as
+a log record, and the wall-clock time of each phase."""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from typing import Any
+
+from lightning.pytorch.callbacks import ModelSummary, RichProgressBar
+from lightning.pytorch.utilities.model_summary.model_summary import _format_summary_table
+
+log = logging.getLogger(__name__)
+
+
+class StageProgressBar(RichProgressBar):
+    """Lightning's rich bar, named after the stage: `contrastive · epoch 3/3`."""
+
+    def __init__(self, stage: str = "", **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        self.stage = stage
+
+    def _get_train_description(self, current_epoch: int) -> str:
+        epochs = self.trainer.max_epochs
+        of = f"/{epochs}" if epochs is not None and epochs > 0 else ""
+        description = f"{self.stage} · epoch {current_epoch + 1}{of}".lstrip(" ·")
+        return f"{description:{len(self.validation_description)}}"
+
+
+class StageSummary(ModelSummary):
+    """Lightning's model summary as a log record (so it is in train.log too), named after the
+    stage and without the FLOPs, which Lightning counts only for a model with an example input
+    and otherwise prints as 0."""
+
+    def __init__(self, stage: str, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        self.stage = stage
+
+    def summarize(  # type: ignore[override]
+        self,
+        summary_data: list[tuple[str, list[str]]],
+        total_parameters: int,
+        trainable_parameters: int,
+        model_size: float,
+        total_training_modes: dict[str, int],
+        total_flops: int,
+        **summarize_kwargs: Any,
+    ) -> None:
+        columns = [column for column in summary_data if column[0] != "FLOPs"]
+        table = _format_summary_table(
+            total_parameters,
+            trainable_parameters,
+            model_size,
+            total_training_modes,
+            total_flops,
+            *columns,
+        )
+        lines = [line for line in table.splitlines() if not line.endswith("Total Flops")]
+        log.info(f"{self.stage}: model\n" + "\n".join(lines))
+
+
+class PhaseTimer:
+    """Wall-clock seconds of each phase of each stage, in the order they ran."""
+
+    def __init__(self) -> None:
+        self.phases: list[tuple[str, str, float]] = []
+
+    @contextmanager
+    def __call__(self, stage: str, phase: str) -> Iterator[None]:
+        start = time.perf_counter()
+        yield
+        seconds = time.perf_counter() - start
+        self.phases.append((stage, phase, seconds))
+        log.info(f"{stage}: {phase} took {format_seconds(seconds)}")
+
+    def lines(self) -> list[str]:
+        width = max([12, *(len(stage) for stage, _, _ in self.phases)])
+        return [
+            f"  {stage:<{width}} {phase:<22} {format_seconds(s)}" for stage, phase, s in self.phases
+        ]
+
+
+def format_seconds(seconds: float) -> str:
+    if seconds < 60:
+        return f"{seconds:.1f} s"
+    minutes, rest = divmod(round(seconds), 60)
+    return (
+        f"{minutes} min {rest:02d} s"
+        if minutes < 60
+        else f"{minutes // 60} h {minutes % 60:02d} min"
+    )
