@@ -9,10 +9,14 @@ from mulvprl.lightning_modules.callbacks import (
     RunConfig,
     ValidationRecord,
 )
-from mulvprl.lightning_modules.contrastive import ContrastiveStage
 from mulvprl.lightning_modules.imitation import ImitationStage
+from mulvprl.lightning_modules.prospective import ProspectiveStage
 from mulvprl.lightning_modules.supervised import SupervisedStage
 from mulvprl.lightning_modules.views import TwoViewStage
+
+# The name before ProspectiveStage: run configs and checkpoints written before the rename give it
+# as their stage-I module's _target_.
+ContrastiveStage = ProspectiveStage
 
 __all__ = [
     "AtomicCheckpointIO",
@@ -21,6 +25,7 @@ __all__ = [
     "ImitationStage",
     "LastCheckpoint",
     "PolicyStage",
+    "ProspectiveStage",
     "ResumeState",
     "RunConfig",
     "StageModule",

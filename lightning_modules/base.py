@@ -1,5 +1,6 @@
-"""What every stage shares: the optimiser (Adam, Keras L2 on 3×3 kernels, inverse-time decay), and
-for stages that output a policy, its evaluation with the paper's metrics."""
+"""What every stage shares: the training step, the optimiser (Adam, Keras L2 on 3×3 kernels,
+inverse-time decay), and for stages that output a policy, its evaluation with the paper's
+metrics."""
 
 from __future__ import annotations
 
@@ -19,9 +20,10 @@ SchedulerFactory = Callable[[torch.optim.Optimizer], torch.optim.lr_scheduler.LR
 
 
 class StageModule(pl.LightningModule):
-    """Base of all stages: the optimiser over the trainable parameters, with the Keras L2 `l2` on
-    the kernels its parts name (`l2_kernels()`), and `lr_decay` applied every step; or, instead of
-    the Keras decay, a `scheduler` stepped every epoch (DeepExplorer's StepLR)."""
+    """Base of all stages: one `training_step` over the stage's `training_loss`, and the optimiser
+    over the trainable parameters, with the Keras L2 `l2` on the kernels its parts name
+    (`l2_kernels()`), and `lr_decay` applied every step; or, instead of the Keras decay, a
+    `scheduler` stepped every epoch (DeepExplorer's StepLR)."""
 
     def __init__(
         self,
@@ -39,6 +41,18 @@ class StageModule(pl.LightningModule):
         self.lr_decay = lr_decay
         self.l2 = l2
         self.scheduler_factory = scheduler
+
+    def training_loss(self, batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor] | None:
+        """{"loss", its parts, and the weights applied} of one batch; None to skip the batch."""
+        raise NotImplementedError
+
+    def training_step(self, batch: dict[str, torch.Tensor], batch_idx: int) -> torch.Tensor | None:
+        # Everything the loss returns is logged, so the logged weights are those trained with.
+        parts = self.training_loss(batch)
+        if parts is None:  # Lightning skips the step
+            return None
+        self.log_dict({f"train/{k}": v for k, v in parts.items()}, batch_size=len(batch["task"]))
+        return parts["loss"]
 
     def configure_optimizers(self) -> dict:
         kernels = [

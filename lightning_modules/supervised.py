@@ -161,7 +161,7 @@ class SupervisedStage(PolicyStage):
             return self.heads(at_least_float32(features))
 
     def training_loss(self, batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
-        """The MulSL loss and its parts for one batch, at the current epoch."""
+        """The MulSL loss, its parts and β for one batch, at the current epoch."""
         if self.augment is not None and self.training:
             batch = {**batch, "frames": self.augment(batch["frames"])}
         outputs = self.run_heads(self.batch_features(batch, "train"))
@@ -202,10 +202,3 @@ class SupervisedStage(PolicyStage):
 
     def validation_step(self, batch: dict[str, torch.Tensor], batch_idx: int) -> None:
         self.metrics.update(self.run_heads(self.batch_features(batch, "val")), batch)
-
-    def training_step(self, batch: dict[str, torch.Tensor], batch_idx: int) -> torch.Tensor:
-        parts = self.training_loss(batch)
-        self.log_dict({f"train/{k}": v for k, v in parts.items()}, batch_size=len(batch["task"]))
-        both_tasks = len(self.heads.tasks) == 2
-        self.log("train/beta", self.loss.collision_weight(self.current_epoch, both_tasks))
-        return parts["loss"]

@@ -59,13 +59,6 @@ class TwoViewStage(StageModule):
         ab, ba = self.loss(a, b, own), self.loss(b, a, own)
         return {k: (ab[k] + ba[k]) / 2 for k in ab}
 
-    def training_step(self, batch: dict[str, torch.Tensor], batch_idx: int) -> torch.Tensor | None:
-        parts = self.training_loss(batch)
-        if parts is None:  # Lightning skips the step
-            return None
-        self.log_dict({f"train/{k}": v for k, v in parts.items()}, batch_size=len(batch["task"]))
-        return parts["loss"]
-
     def validation_step(self, batch: dict[str, torch.Tensor], batch_idx: int) -> None:
         parts = self.training_loss(batch, torch.Generator().manual_seed(batch_idx))
         if parts is not None:

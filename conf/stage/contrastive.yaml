@@ -1,6 +1,6 @@
 # MulVPRL stage I (SPEC §2): SupCR on steering + β·SupCon on collision, prospective → future.
 module:
-  _target_: mulvprl.lightning_modules.ContrastiveStage
+  _target_: mulvprl.lightning_modules.ProspectiveStage
   backbone: ${backbone}
   loss:
     _target_: mulvprl.losses.ProspectiveContrastiveLoss

@@ -3,7 +3,7 @@
 # the future one), weight 1 each, with its optimiser (hparams/deepexplorer.yaml).
 module:
   _target_: mulvprl.lightning_modules.ImitationStage
-  network: ${backbone}
+  backbone: ${backbone}
   loss: {_target_: mulvprl.losses.DeepExplorerLoss}
   l2: ${hp.l2}
   optimizer: {_target_: torch.optim.Adam, _partial_: true, lr: "${hp.train.lr}", amsgrad: true}

@@ -15,7 +15,7 @@ from torch import nn
 from torch.utils.data import DataLoader
 
 from mulvprl.datamodules import SeededBatchSampler
-from mulvprl.lightning_modules import ContrastiveStage
+from mulvprl.lightning_modules import ProspectiveStage
 from mulvprl.losses import BetaSchedule, ProspectiveContrastiveLoss
 from mulvprl.models import GRUTemporal, ProspectiveBackbone
 
@@ -75,7 +75,7 @@ def main(devices: int, out: str) -> None:
     backbone = ProspectiveBackbone(
         encoder, GRUTemporal(16, 16), {"steer": nn.Linear(16, 16), "coll": nn.Linear(16, 16)}
     )
-    module = ContrastiveStage(
+    module = ProspectiveStage(
         backbone,
         optimizer=partial(torch.optim.SGD, lr=0.0),
         loss=ProspectiveContrastiveLoss(temperature=0.5, beta=BetaSchedule(decay=1.0, epoch0=-1.0)),

@@ -21,11 +21,30 @@ from mulvprl.models import (
     LSTMTemporal,
     MulVPRLEncoder,
     ProspectiveBackbone,
-    SupervisedNet,
+    StreamParts,
     TaskHeads,
+    stream_parts_of,
 )
 
 SIZE = (24, 32)  # H, W
+
+
+class SupervisedNet(nn.Module):
+    """A sequence encoder (B, T, C, H, W) → (B, D) with task heads, {task: (B,)}: a plain
+    network (no stage around it) for the wirings the streaming policy and export must handle."""
+
+    def __init__(self, sequence_encoder: nn.Module, heads: TaskHeads) -> None:
+        super().__init__()
+        self.sequence_encoder = sequence_encoder
+        self.heads = heads
+
+    def forward(self, frames: torch.Tensor) -> dict[str, torch.Tensor]:
+        return self.heads(self.sequence_encoder(frames))
+
+    def stream_parts(self) -> StreamParts | None:
+        """The sequence encoder's parts, then the heads (None if it cannot stream)."""
+        parts = stream_parts_of(self.sequence_encoder)
+        return None if parts is None else parts.then(self.heads)
 
 
 def mulvprl_stage(tasks: tuple[str, ...] = ("steer", "coll")) -> SupervisedStage:

@@ -107,6 +107,7 @@ def test_module_applies_beta_schedule_and_hard_mining_by_epoch():
     )
     torch.testing.assert_close(out["loss"], mse + beta * bce)
     assert loss.collision_weight(60, both_tasks=True) == pytest.approx(beta)
+    assert out["beta"].item() == pytest.approx(beta)  # the weight applied, logged as train/beta
     early = loss(steer, coll, labels, task, epoch=0)
     torch.testing.assert_close(early["loss"], early["mse"])
     plain = MulSLLoss()(steer, coll, labels, task, epoch=60)
@@ -120,6 +121,7 @@ def test_module_trains_a_single_head_at_weight_one():
     coll_only = loss(None, coll, labels, task, epoch=0)  # β(0) = 0 would erase the only term
     torch.testing.assert_close(coll_only["loss"], loop_terms(steer, coll, labels, task)[1])
     assert loss.collision_weight(0, both_tasks=False) == 1.0
+    assert coll_only["beta"].item() == 1.0
 
 
 def test_hard_mining_k_floors_per_term():

@@ -200,9 +200,10 @@ def test_prospective_loss_is_supcr_plus_beta_supcon_over_each_tasks_samples():
     torch.testing.assert_close(out["supcr"], supcr)
     torch.testing.assert_close(out["supcon"], supcon)
     torch.testing.assert_close(out["loss"], supcr + (1 - math.exp(-1)) * supcon)
-    torch.testing.assert_close(
-        loss(projections, future, labels, task, epoch=2, beta=1.0)["loss"], supcr + supcon
-    )
+    assert out["beta"].item() == pytest.approx(1 - math.exp(-1))  # the β applied
+    given = loss(projections, future, labels, task, epoch=2, beta=1.0)
+    torch.testing.assert_close(given["loss"], supcr + supcon)
+    assert given["beta"].item() == 1.0
     # Without normalise_by_batch each term is a plain mean over its own anchors.
     plain = ProspectiveContrastiveLoss(TAU, BetaSchedule(1.0, 1), normalise_by_batch=False)
     out = plain(projections, future, labels, task, epoch=2)
@@ -213,8 +214,9 @@ def test_prospective_loss_with_one_projector_trains_it_at_weight_one():
     projections, future, labels, task = mixed_batch()
     loss = ProspectiveContrastiveLoss(TAU, BetaSchedule(decay=1.0, epoch0=5))
     out = loss({"coll": projections["coll"]}, future, labels, task, epoch=0)  # β(0) = 0
-    assert set(out) == {"loss", "supcon"}
+    assert set(out) == {"loss", "supcon", "beta"}
     torch.testing.assert_close(out["loss"], out["supcon"])
+    assert out["beta"].item() == 1.0  # not the schedule's β(0) = 0
     assert out["loss"] > 0
 
 

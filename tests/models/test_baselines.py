@@ -14,7 +14,6 @@ from mulvprl.models import (
     MulVPRLEncoder,
     PilotNet,
     ResNetEncoder,
-    SupervisedNet,
     TaskHeads,
     count_parameters,
 )
@@ -87,8 +86,8 @@ def test_3d_lstm_shape_and_time_mixing():
     frames = torch.rand(2, 5, 1, 32, 40)
     feats = stack(frames)
     assert feats.shape == (2, 5, 8)
-    net = SupervisedNet(nn.Sequential(stack, LSTMTemporal(8, 16, 1)), TaskHeads(16, ("steer",)))
-    assert net(frames)["steer"].shape == (2,)
+    heads = TaskHeads(16, ("steer",))
+    assert heads(nn.Sequential(stack, LSTMTemporal(8, 16, 1))(frames))["steer"].shape == (2,)
     one_layer = Conv3DStack(1, (4,)).eval()
     changed = frames.clone()
     changed[:, 3] = 0.0

@@ -6,7 +6,6 @@ from mulvprl.models import (
     DroNetEncoder,
     FrameSequenceEncoder,
     LastFrame,
-    SupervisedNet,
     TaskHeads,
 )
 
@@ -38,10 +37,10 @@ def test_heads_keras_init_zero_bias():
     assert all(torch.count_nonzero(h.bias) == 0 for h in heads.heads.values())
 
 
-def test_supervised_dronet_outputs_both_tasks():
+def test_heads_on_a_dronet_sequence_encoder_output_both_tasks():
     enc = DroNetEncoder((40, 40))
-    net = SupervisedNet(FrameSequenceEncoder(enc, LastFrame(enc.out_dim)), TaskHeads(enc.out_dim))
-    out = net(torch.rand(2, 1, 1, 40, 40))
-    assert net.tasks == ("steer", "coll")
+    sequence, heads = FrameSequenceEncoder(enc, LastFrame(enc.out_dim)), TaskHeads(enc.out_dim)
+    out = heads(sequence(torch.rand(2, 1, 1, 40, 40)))
+    assert heads.tasks == ("steer", "coll")
     assert all(v.shape == (2,) for v in out.values())
-    assert len(net.l2_kernels()) == 6
+    assert len(sequence.l2_kernels()) == 6

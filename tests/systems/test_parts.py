@@ -125,7 +125,7 @@ def test_imitation_stage_trains_deepexplorers_four_terms() -> None:
     torch.manual_seed(0)
     encoder = nn.Sequential(nn.Flatten(), nn.Linear(6, 4))
     network = DeepExplorerNet(encoder, GRUTemporal(4, 5), nn.Linear(5, 4), DeepExplorerHead(4, 3))
-    stage = ImitationStage(network, torch.optim.Adam).eval()  # BN of the head: running stats
+    stage = ImitationStage(network, optimizer=torch.optim.Adam).eval()  # BN: running stats
     frames, future = torch.rand(4, 3, 1, 2, 3), torch.rand(4, 1, 2, 3)
     task = torch.tensor([STEER, STEER, COLL, STEER])
     batch = {
@@ -157,6 +157,55 @@ def test_imitation_stage_trains_deepexplorers_four_terms() -> None:
     torch.testing.assert_close(out["loss"], expected)
     # The policy is the same prediction from the state after the last observed frame.
     torch.testing.assert_close(stage(frames)["steer"], head(z[:, -1], predicted[:, -1]))
+
+
+def test_imitation_stage_loads_what_was_saved_under_its_old_name() -> None:
+    """Run configs before the rename say `network:`, their weights `network.*`."""
+    torch.manual_seed(0)
+    encoder = nn.Sequential(nn.Flatten(), nn.Linear(6, 4))
+    network = DeepExplorerNet(encoder, GRUTemporal(4, 5), nn.Linear(5, 4), DeepExplorerHead(4, 3))
+    with pytest.warns(DeprecationWarning, match="backbone"):
+        old = ImitationStage(network=network, optimizer=torch.optim.Adam)
+    assert old.backbone is network
+    saved = {k.replace("backbone.", "network.", 1): v for k, v in old.state_dict().items()}
+    assert any(k.startswith("network.") for k in saved)
+    torch.manual_seed(1)
+    fresh = DeepExplorerNet(
+        nn.Sequential(nn.Flatten(), nn.Linear(6, 4)),
+        GRUTemporal(4, 5),
+        nn.Linear(5, 4),
+        DeepExplorerHead(4, 3),
+    )
+    stage = ImitationStage(fresh, optimizer=torch.optim.Adam)
+    stage.load_state_dict(saved, strict=True)
+    for key, value in old.state_dict().items():
+        assert torch.equal(stage.state_dict()[key], value), key
+
+
+def test_the_training_step_logs_every_part_of_the_loss(monkeypatch) -> None:
+    """One training step for all stages: what the loss returns, β included, is logged."""
+    stage = TwoViewStage(
+        ContrastiveEncoder(
+            FrameSequenceEncoder(PilotNet((48, 64)), LastFrame(None)), {"z": nn.Identity()}
+        ),
+        ViewAugment(),
+        torch.optim.Adam,
+        loss=lambda a, b, labels: {"loss": a["z"].sum(), "beta": torch.tensor(0.5)},
+    )
+    calls = []
+    monkeypatch.setattr(stage, "log_dict", lambda values, **kw: calls.append((values, kw)))
+    batch = {
+        "frames": torch.rand(3, 1, 1, 48, 64),
+        "task": torch.tensor([0, 1, 0]),
+        "label": torch.rand(3),
+    }
+    loss = stage.training_step(batch, 0)
+    [(logged, options)] = calls
+    assert sorted(logged) == ["train/beta", "train/loss"] and options == {"batch_size": 3}
+    assert logged["train/beta"].item() == 0.5
+    torch.testing.assert_close(loss, logged["train/loss"])
+    one = {k: v[1:2] for k, v in batch.items()}
+    assert stage.training_step(one, 1) is None  # fewer than two steering sequences: skipped
 
 
 def test_label_seq_holds_the_labels_of_the_observed_frames(tiny_sim_root: Path, tmp_path) -> None:

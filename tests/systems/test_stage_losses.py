@@ -11,8 +11,8 @@ import torch
 from hydra.utils import instantiate
 
 from mulvprl.lightning_modules import (
-    ContrastiveStage,
     ImitationStage,
+    ProspectiveStage,
     SupervisedStage,
     TwoViewStage,
 )
@@ -46,9 +46,9 @@ def stage_and_batch(compose_train, monkeypatch, name: str, stage: str, *override
     return module, batch
 
 
-def test_contrastive_stage_trains_with_its_loss_module(compose_train, monkeypatch) -> None:
+def test_prospective_stage_trains_with_its_loss_module(compose_train, monkeypatch) -> None:
     module, batch = stage_and_batch(compose_train, monkeypatch, "mulvprl", "contrastive", *BETA)
-    assert isinstance(module, ContrastiveStage)
+    assert isinstance(module, ProspectiveStage)
     assert isinstance(module.loss, ProspectiveContrastiveLoss)
     assert module.loss.beta == BetaSchedule(decay=0.1, epoch0=190)
     parts = module.training_loss(batch)
@@ -61,6 +61,7 @@ def test_contrastive_stage_trains_with_its_loss_module(compose_train, monkeypatc
     supcr = supcr_loss(projections["steer"][steer], future[steer], label[steer], 0.25, b)
     supcon = supcon_loss(projections["coll"][~steer], future[~steer], label[~steer], 0.25, b)
     torch.testing.assert_close(parts["loss"], supcr + (1 - math.exp(-1)) * supcon)
+    assert parts["beta"].item() == pytest.approx(1 - math.exp(-1))
     # Validation weights both terms 1.
     torch.testing.assert_close(module.training_loss(batch, beta=1.0)["loss"], supcr + supcon)
 
@@ -70,8 +71,9 @@ def test_one_projector_trains_at_weight_one(compose_train, monkeypatch) -> None:
         compose_train, monkeypatch, "mulvprl_no_reg_proj_reg_mlp", "contrastive", *BETA
     )
     parts = module.training_loss(batch)
-    assert set(parts) == {"loss", "supcon"}
+    assert set(parts) == {"loss", "supcon", "beta"}
     torch.testing.assert_close(parts["loss"], parts["supcon"], rtol=0, atol=0)
+    assert parts["beta"].item() == 1.0
 
 
 @pytest.mark.parametrize(("name", "stage"), [("dronet_sl", "train"), ("mulvprl", "head")])
@@ -97,6 +99,7 @@ def test_supervised_stage_trains_with_its_loss_module(
     assert not hard or (k == (10, 5) and int((task == 1).sum()) > 5)
     formula = mulsl_loss(outputs["steer"], outputs["coll"], label, task, 1 - math.exp(-1), *k)
     torch.testing.assert_close(parts["loss"], formula["loss"])
+    assert parts["beta"].item() == pytest.approx(1 - math.exp(-1))
 
 
 def test_steering_only_supervised_stage_has_no_beta(compose_train, monkeypatch) -> None:
@@ -132,7 +135,7 @@ def test_imitation_stage_trains_with_its_loss_module(compose_train, monkeypatch)
     assert isinstance(module, ImitationStage) and isinstance(module.loss, DeepExplorerLoss)
     parts = module.training_loss(batch)
 
-    out = module.network(batch["frames"], batch["future"])
+    out = module.backbone(batch["frames"], batch["future"])
     steer = batch["task"] == STEER
     step_labels = batch["label_seq"][steer, :-1]
     expected = module.loss(

@@ -10,6 +10,7 @@ from mulvprl.evaluation.predict import (
     collision_confusion,
     evaluate,
     precision_plugin,
+    predict_batches,
 )
 from mulvprl.evaluation.records import metrics_record, write_predictions_csv
 
@@ -25,6 +26,7 @@ __all__ = [
     "evaluate",
     "metrics_record",
     "precision_plugin",
+    "predict_batches",
     "representation_map",
     "steering_curves",
     "steering_histogram",

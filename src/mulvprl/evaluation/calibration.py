@@ -22,7 +22,7 @@ from torch.nn import functional as F
 
 from mulvprl.datamodules import NavigationDataModule
 from mulvprl.errors import MulvprlError
-from mulvprl.evaluation.predict import precision_plugin
+from mulvprl.evaluation.predict import predict_batches
 from mulvprl.tasks import COLL, TESTING, VALIDATION
 
 ECE_BINS = 15
@@ -131,7 +131,6 @@ def calibration_report(
     }
 
 
-@torch.no_grad()
 def collision_logits(
     module: LightningModule,
     datamodule: NavigationDataModule,
@@ -142,15 +141,9 @@ def collision_logits(
     """(logits, 0/1 labels) of the collision head on the collision frames of `split` (the common
     test frames, as evaluation scores them), at the run's precision; None for a system without
     a collision head."""
-    device = torch.device(device)
-    plugin = precision_plugin(precision, device)
-    module = plugin.convert_module(module.to(device)).eval()
     logits: list[torch.Tensor] = []
     labels: list[torch.Tensor] = []
-    for batch in datamodule.float_batches(split, device):
-        batch = plugin.convert_input(batch)
-        with plugin.forward_context():
-            outputs = module(batch["frames"])
+    for batch, outputs in predict_batches(module, datamodule, split, device, precision):
         if "coll" not in outputs:
             return None
         mine = batch["task"] == COLL

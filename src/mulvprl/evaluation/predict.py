@@ -8,6 +8,7 @@ the numbers equal those of `trainer.test`.
 from __future__ import annotations
 
 import logging
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -81,6 +82,37 @@ def precision_plugin(precision: str | int, device: torch.device) -> Precision:
     return trainer.precision_plugin
 
 
+def predict_batches(
+    module: LightningModule,
+    datamodule: NavigationDataModule,
+    split: str,
+    device: str | torch.device = "cpu",
+    precision: str | int = "32-true",
+) -> Iterator[tuple[dict[str, torch.Tensor], dict[str, torch.Tensor]]]:
+    """Each batch of `split` (its common test frames) with the outputs of `module` (in eval mode)
+    on it, run as Lightning's test loop runs it: moved to `device`, under the precision plugin of
+    the trainer precision `precision`, without gradients.
+
+    The caller's work on each batch runs inside the same no-grad and forward context (metrics
+    updated under autocast, as in a test step). The plugin and the module are set up at the call,
+    so an unknown precision fails before the first batch is asked for.
+    """
+    device = torch.device(device)
+    plugin = precision_plugin(precision, device)
+    module = plugin.convert_module(module.to(device)).eval()
+    return _predict(module, plugin, datamodule.float_batches(split, device))
+
+
+def _predict(
+    module: LightningModule, plugin: Precision, batches: Iterable[dict[str, torch.Tensor]]
+) -> Iterator[tuple[dict[str, torch.Tensor], dict[str, torch.Tensor]]]:
+    with torch.no_grad():
+        for batch in batches:
+            batch = plugin.convert_input(batch)
+            with plugin.forward_context():
+                yield batch, module(batch["frames"])
+
+
 def evaluate(
     module: LightningModule,
     datamodule: NavigationDataModule,
@@ -98,26 +130,20 @@ def evaluate(
     if split not in EVAL_SPLITS:
         raise MulvprlError(f"split={split!r}: expected one of {list(EVAL_SPLITS)}")
     device = torch.device(device)
-    plugin = precision_plugin(precision, device)
-    batches_of_split = datamodule.float_batches(split, device)
+    predictions = predict_batches(module, datamodule, split, device, precision)
     references = datamodule.train_label_stats()
     distance_ahead = datamodule.distance_ahead(split)
 
-    module = plugin.convert_module(module.to(device)).eval()
     batches: list[dict[str, torch.Tensor]] = []
     captured: list[dict[str, torch.Tensor]] = []
     hook = _capture_projections(module, captured)
     metrics: NavigationMetrics | None = None
     try:
-        with torch.no_grad():
-            for batch in batches_of_split:
-                batch = plugin.convert_input(batch)
-                with plugin.forward_context():
-                    outputs = module(batch["frames"])
-                    if metrics is None:
-                        metrics = _metrics(outputs, epsilons, references, distance_ahead, device)
-                    metrics.update(outputs, batch)
-                batches.append(_per_sample(outputs, batch))
+        for batch, outputs in predictions:
+            if metrics is None:
+                metrics = _metrics(outputs, epsilons, references, distance_ahead, device)
+            metrics.update(outputs, batch)
+            batches.append(_per_sample(outputs, batch))
     finally:
         if hook is not None:
             hook.remove()

@@ -117,8 +117,8 @@ class ProspectiveContrastiveLoss(nn.Module):
     collision projections, each against the future embeddings of its own task's sequences.
 
     With one projector only (the ablations without ClsProj or RegProj) its term trains at weight
-    1. `normalise_by_batch` divides by the mixed batch's size B, as SPEC §2 prints the sums;
-    False gives each term a plain mean over its anchors.
+    1, and β is 1. `normalise_by_batch` divides by the mixed batch's size B, as SPEC §2 prints the
+    sums; False gives each term a plain mean over its anchors.
     """
 
     def __init__(
@@ -142,9 +142,10 @@ class ProspectiveContrastiveLoss(nn.Module):
         epoch: int | float,
         beta: float | None = None,
     ) -> dict[str, Tensor]:
-        """{"loss", "supcr", "supcon"} (a term without its projector is left out) of the (B, D)
-        projections {"steer", "coll"} and future embeddings of a mixed batch; β from the
-        schedule at `epoch` unless given."""
+        """{"loss", "supcr", "supcon", "beta"} (a term without its projector is left out) of the
+        (B, D) projections {"steer", "coll"} and future embeddings of a mixed batch; β from the
+        schedule at `epoch` unless given. "beta" is the weight applied, so that it is logged as
+        trained."""
         batch_size = task.shape[0] if self.normalise_by_batch else None
         steer = task == STEER
         parts: dict[str, Tensor] = {}
@@ -167,4 +168,5 @@ class ProspectiveContrastiveLoss(nn.Module):
         if beta is None:
             beta = self.collision_weight(epoch, len(parts) == 2)
         parts["loss"] = parts.get("supcr", 0.0) + beta * parts.get("supcon", 0.0)
+        parts["beta"] = torch.tensor(beta, device=task.device)
         return parts

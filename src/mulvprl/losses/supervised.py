@@ -3,6 +3,7 @@
 Each term only sees the samples of its own task (the per-sample `task` flag, as DroNet masks).
 """
 
+import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
@@ -98,9 +99,12 @@ class MulSLLoss(nn.Module):
         task: Tensor,
         epoch: int | float,
     ) -> dict[str, Tensor]:
-        """`mulsl_loss` at `epoch` (0-based); see there for the shapes and returned keys."""
+        """`mulsl_loss` at `epoch` (0-based), see there for the shapes and keys, and "beta": the
+        collision weight applied, so that it is logged as trained."""
         beta = self.collision_weight(epoch, steer_pred is not None and coll_logit is not None)
         k_steer = k_coll = None
         if self.hard_mining is not None:
             k_steer, k_coll = self.hard_mining.k(epoch, labels.shape[0])
-        return mulsl_loss(steer_pred, coll_logit, labels, task, beta, k_steer, k_coll)
+        out = mulsl_loss(steer_pred, coll_logit, labels, task, beta, k_steer, k_coll)
+        out["beta"] = torch.tensor(beta, device=labels.device)
+        return out

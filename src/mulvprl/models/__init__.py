@@ -5,7 +5,7 @@ from mulvprl.models.backbone import ContrastiveEncoder, ProspectiveBackbone
 from mulvprl.models.conv3d import Conv3DStack
 from mulvprl.models.deepexplorer import DeepExplorerHead, DeepExplorerNet
 from mulvprl.models.encoders import DroNetEncoder, MulVPRLEncoder
-from mulvprl.models.heads import SupervisedNet, TaskHeads
+from mulvprl.models.heads import TaskHeads
 from mulvprl.models.layers import KerasLinear, SameConv2d
 from mulvprl.models.params import (
     count_parameters,
@@ -40,7 +40,6 @@ __all__ = [
     "ResNetEncoder",
     "SameConv2d",
     "StreamParts",
-    "SupervisedNet",
     "TaskHeads",
     "ViewAugment",
     "count_parameters",

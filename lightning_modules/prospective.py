@@ -1,4 +1,4 @@
-"""Stage I (paper §4.1): SupCR on steering + β·SupCon on collision."""
+"""Stage I of MulVPRL (paper §4.1): SupCR on steering + β·SupCon on collision."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from mulvprl.losses import ProspectiveContrastiveLoss
 from mulvprl.models import ProspectiveBackbone
 
 
-class ContrastiveStage(StageModule):
+class ProspectiveStage(StageModule):
     """Trains encoder, temporal model and projectors so that the projection of the observed
     frames predicts the encoder embedding of the future frame, ranked by label (SupCR) or by
     class (SupCon), with `loss` (its temperature, β schedule and normalisation).
@@ -31,7 +31,7 @@ class ContrastiveStage(StageModule):
     def training_loss(
         self, batch: dict[str, torch.Tensor], beta: float | None = None
     ) -> dict[str, torch.Tensor]:
-        """The stage-I loss and its parts for one batch; β from the schedule unless given."""
+        """The stage-I loss, its parts and β for one batch; β from the schedule unless given."""
         projections, future = self.backbone.forward_with_future(batch["frames"], batch["future"])
         projections, future, labels, task = self.gather(projections, future, batch)
         return self.loss(projections, future, labels, task, self.current_epoch, beta)
@@ -54,17 +54,11 @@ class ContrastiveStage(StageModule):
         projections = {k: flat(v, True) for k, v in projections.items()}
         return projections, flat(future, True), flat(labels, False), flat(task, False)
 
-    def training_step(self, batch: dict[str, torch.Tensor], batch_idx: int) -> torch.Tensor:
-        parts = self.training_loss(batch)
-        size = len(batch["task"])
-        self.log_dict({f"train/{k}": v for k, v in parts.items()}, batch_size=size)
-        self.log("train/beta", self.loss.beta(self.current_epoch), batch_size=size)
-        return parts["loss"]
-
     def validation_step(self, batch: dict[str, torch.Tensor], batch_idx: int) -> None:
         # Both tasks weighted 1: val/loss must not rise just because β grows, since it selects
-        # the checkpoint that stage II starts from.
+        # the checkpoint that stage II starts from. That fixed β is not logged.
         parts = self.training_loss(batch, beta=1.0)
+        del parts["beta"]
         self.log_dict(
             {f"val/{k}": v for k, v in parts.items()}, batch_size=len(batch["task"]), sync_dist=True
         )
