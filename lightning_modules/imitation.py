@@ -9,7 +9,7 @@ import torch
 from mulvprl.lightning_modules.base import OptimizerFactory, PolicyStage, SchedulerFactory
 from mulvprl.losses import DeepExplorerLoss
 from mulvprl.models import DeepExplorerNet, StreamParts
-from mulvprl.tasks import STEER
+from mulvprl.tasks import STEER, STEER_KEY
 
 # What the backbone was called before every stage named it `backbone`: the run configs
 # (`network:`) and state_dict keys (`network.`) of checkpoints written then.
@@ -55,18 +55,18 @@ class ImitationStage(PolicyStage):
 
     def forward(self, frames: torch.Tensor) -> dict[str, torch.Tensor]:
         """Steering value for each sequence of observed frames."""
-        return {"steer": self.backbone(frames)["steer"]}
+        return {STEER_KEY: self.backbone(frames)[STEER_KEY]}
 
     def stream_parts(self) -> StreamParts:
         """The backbone's parts, keeping its steering output as `forward` does."""
-        return self.backbone.stream_parts().then(lambda out: {"steer": out["steer"]})
+        return self.backbone.stream_parts().then(lambda out: {STEER_KEY: out[STEER_KEY]})
 
     def training_loss(self, batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
         """The loss and its parts ({"loss", "mse", "step_mse", "step_feature", "feature"})."""
         out = self.backbone(batch["frames"], batch["future"])
         steer = batch["task"] == STEER
         return self.loss(
-            out["steer"][steer],
+            out[STEER_KEY][steer],
             batch["label"][steer],
             out["step_steer"][steer],
             # The steering of each pair's earlier frame: the action taken there.

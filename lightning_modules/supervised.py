@@ -17,6 +17,7 @@ from mulvprl.lightning_modules.feature_cache import FeatureCache
 from mulvprl.losses import MulSLLoss
 from mulvprl.models import StreamParts, TaskHeads, ViewAugment, stream_parts_of
 from mulvprl.precision import at_least_float32
+from mulvprl.tasks import COLL_KEY, STEER_KEY
 
 HEAD_INPUTS = ("output", "state")
 
@@ -166,8 +167,8 @@ class SupervisedStage(PolicyStage):
             batch = {**batch, "frames": self.augment(batch["frames"])}
         outputs = self.run_heads(self.batch_features(batch, "train"))
         return self.loss(
-            outputs.get("steer"),
-            outputs.get("coll"),
+            outputs.get(STEER_KEY),
+            outputs.get(COLL_KEY),
             batch["label"],
             batch["task"],
             self.current_epoch,

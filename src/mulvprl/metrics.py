@@ -20,7 +20,7 @@ import torch.nn.functional as F
 import torchmetrics as tm
 from torch import nn
 
-from mulvprl.tasks import COLL, STEER, TASK_NAMES
+from mulvprl.tasks import COLL, COLL_KEY, STEER, STEER_KEY, TASK_NAMES
 
 COLLISION_THRESHOLD = 0.5
 # A steering frame with more than this free ahead is free space: twice the simulator's collision
@@ -105,8 +105,8 @@ class NavigationMetrics(nn.Module):
         self.tasks = tuple(t for t in TASK_NAMES.values() if t in tasks)
         model: dict[str, tm.MetricCollection] = {}
         reference: dict[str, tm.MetricCollection] = {}
-        if "steer" in self.tasks:
-            model["steer"] = _collection(
+        if STEER_KEY in self.tasks:
+            model[STEER_KEY] = _collection(
                 {
                     "mse": tm.MeanSquaredError(),
                     "rmse": tm.MeanSquaredError(squared=False),
@@ -115,11 +115,11 @@ class NavigationMetrics(nn.Module):
                 },
                 "steer_",
             )
-            reference["steer"] = _collection(
+            reference[STEER_KEY] = _collection(
                 {"rmse_constant": tm.MeanSquaredError(squared=False)}, "steer_"
             )
-        if "coll" in self.tasks:
-            model["coll"] = _collection(
+        if COLL_KEY in self.tasks:
+            model[COLL_KEY] = _collection(
                 {
                     "acc": tm.classification.BinaryAccuracy(),
                     "precision": tm.classification.BinaryPrecision(),
@@ -129,7 +129,7 @@ class NavigationMetrics(nn.Module):
                 "coll_",
             )
             self.coll_bce = tm.MeanMetric()
-            reference["coll"] = _collection(
+            reference[COLL_KEY] = _collection(
                 {"acc_majority": tm.classification.BinaryAccuracy()}, "coll_"
             )
             self.free_space = FreeSpaceAlarms()
@@ -161,22 +161,22 @@ class NavigationMetrics(nn.Module):
     def update(self, outputs: dict[str, torch.Tensor], batch: dict[str, torch.Tensor]) -> None:
         label, task = batch["label"], batch["task"]
         steer, coll = task == STEER, task == COLL
-        if "steer" in self.model and steer.any():
-            y, y_hat = label[steer], outputs["steer"][steer].float()
-            self.model["steer"].update(y_hat, y)
-            if "steer" in self.references:
-                self.references["steer"].update(self.steer_mean.expand_as(y), y)
-        if "coll" in self.model and coll.any():
-            y, logit = label[coll], outputs["coll"][coll].float()
+        if STEER_KEY in self.model and steer.any():
+            y, y_hat = label[steer], outputs[STEER_KEY][steer].float()
+            self.model[STEER_KEY].update(y_hat, y)
+            if STEER_KEY in self.references:
+                self.references[STEER_KEY].update(self.steer_mean.expand_as(y), y)
+        if COLL_KEY in self.model and coll.any():
+            y, logit = label[coll], outputs[COLL_KEY][coll].float()
             self.coll_bce.update(F.binary_cross_entropy_with_logits(logit, y, reduction="none"))
-            self.model["coll"].update(collision_decisions(torch.sigmoid(logit)), y.long())
-            if "coll" in self.references:
-                self.references["coll"].update(self.coll_majority.long().expand_as(y), y.long())
-        if "coll" in self.model and self.ahead.numel():
+            self.model[COLL_KEY].update(collision_decisions(torch.sigmoid(logit)), y.long())
+            if COLL_KEY in self.references:
+                self.references[COLL_KEY].update(self.coll_majority.long().expand_as(y), y.long())
+        if COLL_KEY in self.model and self.ahead.numel():
             # Updated on every batch (maybe with none), so every process computes and syncs it.
             ahead = self.ahead[batch["experiment"], batch["index"]]
             free = steer & (ahead > FREE_AHEAD_M)
-            self.free_space.update(torch.sigmoid(outputs["coll"][free].float()))
+            self.free_space.update(torch.sigmoid(outputs[COLL_KEY][free].float()))
 
     def compute(self) -> dict[str, torch.Tensor]:
         """Values of the metrics that saw samples (torchmetrics syncs them across processes)."""
@@ -185,11 +185,11 @@ class NavigationMetrics(nn.Module):
             if not _updated(self.model[task]):
                 continue
             values.update(self.model[task].compute())
-            if task == "coll":
+            if task == COLL_KEY:
                 values["coll_bce"] = self.coll_bce.compute()
             if task in self.references:
                 values.update(self.references[task].compute())
-        if "coll" in self.model and self.free_space.update_called:
+        if COLL_KEY in self.model and self.free_space.update_called:
             free = self.free_space.compute()
             if free["free_frames"] > 0:
                 values.update({f"coll_{k}": v for k, v in free.items()})
@@ -200,7 +200,7 @@ class NavigationMetrics(nn.Module):
     def reset(self) -> None:
         for collection in [*self.model.values(), *self.references.values()]:
             collection.reset()
-        if "coll" in self.model:
+        if COLL_KEY in self.model:
             self.coll_bce.reset()
             self.free_space.reset()
 

@@ -2,13 +2,15 @@
 layer reads, and the losses, metrics and evaluation select by. Declared here once, so that no
 layer imports another just for them.
 
-A batch's `task` tensor holds the ids (`STEER`, `COLL`); heads, projections and metric keys use
-the names (`TASK_NAMES[STEER] == "steer"`).
+A batch's `task` tensor holds the ids (`STEER`, `COLL`); heads, projections, outputs and metric
+keys use the names (`STEER_KEY`, `COLL_KEY`; `TASK_NAMES[STEER] == STEER_KEY`).
 """
 
 STEER = 0
 COLL = 1
-TASK_NAMES = {STEER: "steer", COLL: "coll"}
+STEER_KEY = "steer"
+COLL_KEY = "coll"
+TASK_NAMES = {STEER: STEER_KEY, COLL: COLL_KEY}
 
 TRAINING = "training"
 VALIDATION = "validation"

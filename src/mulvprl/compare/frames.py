@@ -11,6 +11,7 @@ import numpy as np
 
 from mulvprl.compare.runs import Run
 from mulvprl.errors import MulvprlError
+from mulvprl.tasks import STEER_KEY
 
 # Frame key: (trajectory, frame index); one value per task and frame.
 FrameKey = tuple[str, int]
@@ -37,7 +38,7 @@ def frame_values(path: Path) -> dict[str, dict[FrameKey, float]]:
                 if row["prediction"] == "" or row.get("mirrored", "0") == "1":
                     continue
                 label, prediction = float(row["label"]), float(row["prediction"])
-                if row["task"] == "steer":
+                if row["task"] == STEER_KEY:
                     value = (prediction - label) ** 2
                 else:
                     value = float((prediction >= 0.5) == (label >= 0.5))

@@ -26,6 +26,7 @@ from torch import nn
 from mulvprl.datamodules.preprocess import Preprocess
 from mulvprl.errors import MulvprlError
 from mulvprl.models import StreamParts, stream_parts_of
+from mulvprl.tasks import COLL_KEY, STEER_KEY
 
 log = logging.getLogger(__name__)
 WARMUPS = ("zeros", "repeat")
@@ -64,7 +65,7 @@ class BatchPolicy(Protocol):
 
 
 def _max_difference(a: Mapping[str, torch.Tensor], b: Mapping[str, torch.Tensor]) -> float:
-    keys = [k for k in ("steer", "coll") if k in b]
+    keys = [k for k in (STEER_KEY, COLL_KEY) if k in b]
     if any(k not in a for k in keys):
         return float("inf")
     return max(float((a[k] - b[k]).abs().max()) for k in keys)
@@ -141,8 +142,8 @@ class StreamingPolicy:
             self.parts = verified_stream_parts(self.module, example, check_tolerance)
         with torch.inference_mode():
             probe = self.module(torch.zeros(1, history + 1, 1, *self.image_size))
-        self.has_coll = "coll" in probe
-        self.has_steer = "steer" in probe
+        self.has_coll = COLL_KEY in probe
+        self.has_steer = STEER_KEY in probe
         zero = self._items(torch.zeros(1, 1, *self.image_size))
         self._ring = zero.expand(streams, self.span, *zero.shape[1:]).clone()
         self._pos = torch.full((streams,), -1, dtype=torch.long)
@@ -224,12 +225,12 @@ class StreamingPolicy:
         """One prediction per frame: frames[i] is the next frame of stream streams[i]."""
         out = self.outputs(frames, streams)
         n = len(frames)
-        if "coll" in out:
-            coll = torch.sigmoid(out["coll"] / self.coll_temperature).tolist()
+        if COLL_KEY in out:
+            coll = torch.sigmoid(out[COLL_KEY] / self.coll_temperature).tolist()
         else:
             coll = [None] * n
         # A collision-only system (an ablation without RegProj) steers nothing: 0.
-        steer = out["steer"].tolist() if "steer" in out else [0.0] * n
+        steer = out[STEER_KEY].tolist() if STEER_KEY in out else [0.0] * n
         return [Prediction(steer=s, coll_prob=c) for s, c in zip(steer, coll, strict=True)]
 
     def __call__(self, frame: np.ndarray) -> Prediction:

@@ -23,7 +23,7 @@ from torch.nn import functional as F
 from mulvprl.datamodules import NavigationDataModule
 from mulvprl.errors import MulvprlError
 from mulvprl.evaluation.predict import predict_batches
-from mulvprl.tasks import COLL, TESTING, VALIDATION
+from mulvprl.tasks import COLL, COLL_KEY, TESTING, VALIDATION
 
 ECE_BINS = 15
 # T is searched in [1/100, 100]: beyond, the logits are separable (T → 0) or carry nothing (T → ∞)
@@ -144,10 +144,10 @@ def collision_logits(
     logits: list[torch.Tensor] = []
     labels: list[torch.Tensor] = []
     for batch, outputs in predict_batches(module, datamodule, split, device, precision):
-        if "coll" not in outputs:
+        if COLL_KEY not in outputs:
             return None
         mine = batch["task"] == COLL
-        logits.append(outputs["coll"][mine].float().cpu())
+        logits.append(outputs[COLL_KEY][mine].float().cpu())
         labels.append(batch["label"][mine].float().cpu())
     if not logits or sum(len(x) for x in logits) == 0:
         raise MulvprlError(f"calibration: split {split!r} has no collision frames to fit T on")

@@ -15,13 +15,13 @@ from matplotlib.figure import Figure
 from mulvprl.errors import MulvprlError
 from mulvprl.evaluation.pictures import DPI, message_picture, save_figure, scatter_map
 from mulvprl.evaluation.predict import SplitPredictions
-from mulvprl.tasks import COLL, STEER
+from mulvprl.tasks import COLL, COLL_KEY, STEER, STEER_KEY
 
 METHODS = {"umap": ("umap", "umap-learn", "UMAP"), "tsne": ("sklearn", "scikit-learn", "t-SNE")}
 # (projection, task whose samples are shown, panel title): paper Fig. 12's two representations.
 PANELS = (
-    ("steer", STEER, "regression-aware (steer projection)\nsteering samples, colour = steering"),
-    ("coll", COLL, "classification-aware (coll projection)\ncollision samples, colour = label"),
+    (STEER_KEY, STEER, "regression-aware (steer projection)\nsteering samples, colour = steering"),
+    (COLL_KEY, COLL, "classification-aware (coll projection)\ncollision samples, colour = label"),
 )
 
 

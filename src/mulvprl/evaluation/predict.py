@@ -20,7 +20,7 @@ from lightning.pytorch.plugins.precision import Precision
 from mulvprl.datamodules import NavigationDataModule, read_split
 from mulvprl.errors import MulvprlError
 from mulvprl.metrics import COLLISION_THRESHOLD, NavigationMetrics
-from mulvprl.tasks import COLL, STEER, TESTING, VALIDATION
+from mulvprl.tasks import COLL, COLL_KEY, STEER, STEER_KEY, TESTING, VALIDATION
 
 EVAL_SPLITS = (TESTING, VALIDATION)
 DEFAULT_EPSILONS = (0.05, 0.1, 0.2)
@@ -179,7 +179,7 @@ def _metrics(
     distance_ahead: list[np.ndarray] | None,
     device: torch.device,
 ) -> NavigationMetrics:
-    tasks = tuple(t for t in ("steer", "coll") if t in outputs)
+    tasks = tuple(t for t in (STEER_KEY, COLL_KEY) if t in outputs)
     if not tasks:
         raise MulvprlError(
             f"outputs {sorted(outputs)}: expected a 'steer' or 'coll' head (is this a stage-I "
@@ -214,8 +214,8 @@ def _per_sample(outputs: dict[str, torch.Tensor], batch: dict[str, torch.Tensor]
     keys = ("experiment", "index", "task", "label", "mirrored")
     return {
         **{k: batch[k].cpu() for k in keys},
-        "steer": outputs["steer"].float().cpu() if "steer" in outputs else nan,
-        "coll_prob": torch.sigmoid(outputs["coll"].float()).cpu() if "coll" in outputs else nan,
+        STEER_KEY: outputs[STEER_KEY].float().cpu() if STEER_KEY in outputs else nan,
+        "coll_prob": torch.sigmoid(outputs[COLL_KEY].float()).cpu() if COLL_KEY in outputs else nan,
     }
 
 

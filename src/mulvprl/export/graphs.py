@@ -13,17 +13,18 @@ from torch import nn
 from mulvprl.control.streaming import verified_stream_parts
 from mulvprl.errors import MulvprlError
 from mulvprl.models import StreamParts
+from mulvprl.tasks import COLL_KEY, STEER_KEY
 
 
 def _outputs(out: dict[str, torch.Tensor]) -> tuple[torch.Tensor, ...]:
-    steer = out["steer"]
-    return (steer, torch.sigmoid(out["coll"])) if "coll" in out else (steer,)
+    steer = out[STEER_KEY]
+    return (steer, torch.sigmoid(out[COLL_KEY])) if COLL_KEY in out else (steer,)
 
 
 def output_names(module: nn.Module, example: torch.Tensor) -> list[str]:
     """["steer", "coll_prob"], or ["steer"] for a system without a collision head."""
     with torch.inference_mode():
-        return ["steer", "coll_prob"] if "coll" in module(example) else ["steer"]
+        return [STEER_KEY, "coll_prob"] if COLL_KEY in module(example) else [STEER_KEY]
 
 
 class PolicyGraph(nn.Module):

@@ -24,6 +24,7 @@ from torch import Tensor, nn
 
 from mulvprl.losses.contrastive import supcr_loss, weighted_contrast_loss
 from mulvprl.precision import at_least_float32
+from mulvprl.tasks import STEER_KEY
 
 Views = dict[str, Tensor]
 
@@ -158,7 +159,7 @@ class SupCRViewLoss(nn.Module):
         self.temperature = temperature
 
     def forward(self, a: Views, b: Views, labels: dict[str, Tensor]) -> dict[str, Tensor]:
-        return {"loss": supcr_loss(a["steer"], b["steer"], labels["label"], self.temperature)}
+        return {"loss": supcr_loss(a[STEER_KEY], b[STEER_KEY], labels["label"], self.temperature)}
 
 
 class PositivenessLoss(nn.Module):
@@ -171,7 +172,7 @@ class PositivenessLoss(nn.Module):
 
     def forward(self, a: Views, b: Views, labels: dict[str, Tensor]) -> dict[str, Tensor]:
         loss = positiveness_weighted_loss(
-            a["steer"], b["steer"], labels["label_seq"], self.temperature
+            a[STEER_KEY], b[STEER_KEY], labels["label_seq"], self.temperature
         )
         return {"loss": loss}
 

@@ -12,7 +12,7 @@ from torch import Tensor, nn
 from mulvprl.errors import MulvprlError
 from mulvprl.losses.schedules import BetaSchedule
 from mulvprl.precision import at_least_float32
-from mulvprl.tasks import STEER
+from mulvprl.tasks import COLL_KEY, STEER, STEER_KEY
 
 
 def _check_pair(
@@ -149,17 +149,17 @@ class ProspectiveContrastiveLoss(nn.Module):
         batch_size = task.shape[0] if self.normalise_by_batch else None
         steer = task == STEER
         parts: dict[str, Tensor] = {}
-        if "steer" in projections:
+        if STEER_KEY in projections:
             parts["supcr"] = supcr_loss(
-                projections["steer"][steer],
+                projections[STEER_KEY][steer],
                 future[steer],
                 labels[steer],
                 self.temperature,
                 batch_size,
             )
-        if "coll" in projections:
+        if COLL_KEY in projections:
             parts["supcon"] = supcon_loss(
-                projections["coll"][~steer],
+                projections[COLL_KEY][~steer],
                 future[~steer],
                 labels[~steer],
                 self.temperature,

@@ -14,6 +14,7 @@ from torch import nn
 from mulvprl.errors import MulvprlError
 from mulvprl.models.sequence import encode_frames
 from mulvprl.models.streaming import StreamParts
+from mulvprl.tasks import STEER_KEY
 
 
 class DeepExplorerHead(nn.Module):
@@ -52,7 +53,7 @@ class DeepExplorerNet(nn.Module):
     @property
     def tasks(self) -> tuple[str, ...]:
         """DeepExplorer predicts steering only."""
-        return ("steer",)
+        return (STEER_KEY,)
 
     def forward(
         self, frames: torch.Tensor, future: torch.Tensor | None = None
@@ -78,7 +79,7 @@ class DeepExplorerNet(nn.Module):
         predicted = every_step[:, -1]
         pairs = self.head(embedded[:, :-1].flatten(0, 1), embedded[:, 1:].flatten(0, 1))
         return {
-            "steer": self.head(embedded[:, -1], predicted),
+            STEER_KEY: self.head(embedded[:, -1], predicted),
             "predicted": predicted,
             "future": future_embedding,
             "step_predicted": every_step[:, :-1],
@@ -89,7 +90,7 @@ class DeepExplorerNet(nn.Module):
     def from_embeddings(self, embedded: torch.Tensor) -> dict[str, torch.Tensor]:
         """(B, T, D) frame embeddings → {"steer": (B,), "predicted": z'_{t+1} (B, D)}."""
         predicted = self.predictor(self.temporal(embedded))
-        return {"steer": self.head(embedded[:, -1], predicted), "predicted": predicted}
+        return {STEER_KEY: self.head(embedded[:, -1], predicted), "predicted": predicted}
 
     def stream_parts(self) -> StreamParts:
         """The encoder per frame, the rest (`from_embeddings`) on the window."""

@@ -7,6 +7,7 @@ from torch import nn
 
 from mulvprl.errors import MulvprlError
 from mulvprl.models.layers import KerasLinear
+from mulvprl.tasks import COLL_KEY, STEER_KEY
 
 
 class TaskHeads(nn.Module):
@@ -16,7 +17,7 @@ class TaskHeads(nn.Module):
     shared by all heads (DroNet, PilotNet, ...). Returns {task: (B,)}.
     """
 
-    def __init__(self, in_dim: int = 128, tasks: tuple[str, ...] = ("steer", "coll")) -> None:
+    def __init__(self, in_dim: int = 128, tasks: tuple[str, ...] = (STEER_KEY, COLL_KEY)) -> None:
         super().__init__()
         if not tasks:
             raise MulvprlError("tasks: expected at least one task, e.g. 'steer' or 'coll'")
