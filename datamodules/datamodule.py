@@ -96,7 +96,7 @@ class NavigationDataModule(L.LightningDataModule):
         """(H, W) of the frames in every batch."""
         return self.preprocess.output_size
 
-    def frame_cache_bytes(self, splits: Sequence[str] = ("training", "validation")) -> int:
+    def frame_cache_bytes(self, splits: Sequence[str] = (TRAINING, VALIDATION)) -> int:
         """Bytes of the frame caches of `splits` (0 while the dataset does not exist yet): they
         are memory-mapped, and an epoch reads every page, so a training process holds them."""
         if not _is_dataset(self.root):

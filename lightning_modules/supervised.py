@@ -17,7 +17,7 @@ from mulvprl.lightning_modules.feature_cache import FeatureCache
 from mulvprl.losses import MulSLLoss
 from mulvprl.models import StreamParts, TaskHeads, ViewAugment, stream_parts_of
 from mulvprl.precision import at_least_float32
-from mulvprl.tasks import COLL_KEY, STEER_KEY
+from mulvprl.tasks import COLL_KEY, STEER_KEY, TRAINING
 
 HEAD_INPUTS = ("output", "state")
 
@@ -196,7 +196,7 @@ class SupervisedStage(PolicyStage):
         cache = self.feature_caches["train"]
         start = time.perf_counter()
         with torch.no_grad(), self.trainer.precision_plugin.forward_context():
-            for batch in datamodule.float_batches("training", self.device):
+            for batch in datamodule.float_batches(TRAINING, self.device):
                 cache.lookup(batch["sample"], partial(self.backbone_features, batch["frames"]))
         # Reported by mulvprl-train with its phase timings.
         self.precompute_seconds = time.perf_counter() - start

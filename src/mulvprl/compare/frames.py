@@ -11,7 +11,7 @@ import numpy as np
 
 from mulvprl.compare.runs import Run
 from mulvprl.errors import MulvprlError
-from mulvprl.tasks import STEER_KEY
+from mulvprl.tasks import STEER_KEY, TESTING
 
 # Frame key: (trajectory, frame index); one value per task and frame.
 FrameKey = tuple[str, int]
@@ -25,7 +25,7 @@ def predictions_file(run: Run) -> Path | None:
         return None
     final = run.stages[-1].name
     checkpoint = Path(str(run.metrics.get("checkpoints", {}).get(final, "best.ckpt")))
-    return run.path / "eval" / f"{final}-{checkpoint.stem}" / "testing" / PREDICTIONS_FILE
+    return run.path / "eval" / f"{final}-{checkpoint.stem}" / TESTING / PREDICTIONS_FILE
 
 
 def frame_values(path: Path) -> dict[str, dict[FrameKey, float]]:
