@@ -109,5 +109,5 @@ def test_randomise_spellings_compose(tmp_path) -> None:
     for spelling, expected in (("true", True), ("{brightness: 0.2}", {"brightness": 0.2})):
         values = composed("train", "data.simulate", f"data.simulate.randomise={spelling}")
         assert values["randomise"] == expected
-    with pytest.raises(Exception, match="data.simulate.colour"):
+    with pytest.raises(Exception, match=r"data\.simulate\.colour"):
         compose_app("train", "data.simulate.colour=1")

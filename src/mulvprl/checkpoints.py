@@ -13,7 +13,7 @@ import torch
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
-from mulvprl.control.policies import LoadedPolicy, TrainedModel, flying_policy
+from mulvprl.control.policies import FlyingPolicy, TrainedModel, flying_policy
 from mulvprl.errors import CheckpointError, MulvprlError
 from mulvprl.evaluation.calibration import calibration_path, read_calibration
 
@@ -108,13 +108,16 @@ def load_policy(
     streaming: bool = True,
     streams: int = 1,
     calibration: str | None = "none",
-) -> LoadedPolicy:
+) -> FlyingPolicy:
     """The streaming policy of a checkpoint on `streams` cameras; a system without a collision
     head needs coll_ckpt. `calibration` (none | auto | PATH, `coll_calibration`) scales the
     logit of the collision head that sets the speed: coll_ckpt's when given."""
-    model = trained_model(load_trained(ckpt), "ckpt")
+    trained = load_trained(ckpt)
     coll = trained_model(load_trained(coll_ckpt), "coll_ckpt") if coll_ckpt else None
     info = coll_calibration(calibration, coll_ckpt or ckpt)
+    model = trained_model(trained, "ckpt")
     loaded = flying_policy(model, coll, warmup, streaming, streams, info["temperature"])
     loaded.calibration = info
+    seed = trained.config.get("seed")
+    loaded.training_seed = seed if isinstance(seed, int) and not isinstance(seed, bool) else None
     return loaded

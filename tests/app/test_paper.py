@@ -11,24 +11,16 @@ from pathlib import Path
 import pytest
 from shared import TINY_SIZE
 
-from mulvprl.apps.loggers import run_tags
-from mulvprl.apps.paper import (
-    SYSTEMS,
-    data_choice,
-    flight_sessions,
-    parse_args,
-    train_commands,
-    training_threads,
-)
+from mulvprl.apps.paper import SYSTEMS, parse_args, protocol_of
 from mulvprl.compare import find_runs, load_run
 from mulvprl.compare.frames import predictions_file
+from mulvprl.compare.protocol import data_choice, flight_sessions, train_commands, training_threads
 from mulvprl.compare.table7 import BEGIN, END
+from mulvprl.training.loggers import run_tags
 
 
 def commands(*argv: str) -> list[list[str]]:
-    args, overrides = parse_args(list(argv))
-    args.protocol = args.protocol or "sim"
-    return [c[2:] for c in train_commands(args, overrides, Path("/out"))]
+    return [c[2:] for c in train_commands(protocol_of(*parse_args(["--out", "/out", *argv])))]
 
 
 def test_every_system_and_seed_in_one_multirun_then_the_table6_runs() -> None:
@@ -55,10 +47,9 @@ def test_seeds_systems_and_no_table6_runs() -> None:
 
 
 def test_real_data_on_a_cluster_passes_data_and_launcher_through() -> None:
-    args, overrides = parse_args(["data=hdin", "data.root=/d", "launcher=slurm"])
+    args, overrides = parse_args(["--out", "/out", "data=hdin", "data.root=/d", "launcher=slurm"])
     assert data_choice(overrides) == "hdin"
-    args.protocol = "paper"
-    main, _ = (c[2:] for c in train_commands(args, overrides, Path("/out")))
+    main, _ = (c[2:] for c in train_commands(protocol_of(args, overrides)))
     assert "protocol=paper" in main and main[-3:] == ["data=hdin", "data.root=/d", "launcher=slurm"]
 
 

@@ -143,7 +143,7 @@ def test_results_tables_verdicts_and_differences(tmp_path: Path) -> None:
     method = section(text, "## Method")
     assert "Test CPU" in method and "5400 s (1.50 h) over 2 session(s)" in method
     assert "300 optimiser steps in every stage" in method and "64×48, batch 48" in method
-    assert "docs/flight.md" in method and "wandb sync" in method
+    assert "docs/experiments/table7-analogue.md" in method and "wandb sync" in method
     failed = section(text, "## Runs without results (1)")
     assert "aco_cl" in failed and "contrastive done" in failed
 

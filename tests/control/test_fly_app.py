@@ -11,10 +11,11 @@ from hydra import compose, initialize_config_module
 from omegaconf import DictConfig
 from trained import train_tiny
 
-from mulvprl.apps.fly import TABLE_METRICS, run_flight
+from mulvprl.apps.fly import run_flight
 from mulvprl.checkpoints import load_policy
 from mulvprl.compare import build_comparison, find_runs
 from mulvprl.control import Window
+from mulvprl.control.runs import TABLE_METRICS
 from mulvprl.errors import MulvprlError
 from mulvprl.resolvers import fly_label
 

@@ -13,8 +13,9 @@ from omegaconf import DictConfig
 from trained import train_tiny
 
 from mulvprl.apps import compare as compare_app
-from mulvprl.apps.fly import SUITE_METRICS, run_flight, run_suite
+from mulvprl.apps.fly import run_flight, run_suite
 from mulvprl.compare import build_comparison, find_runs
+from mulvprl.control.runs import SUITE_METRICS
 from mulvprl.errors import MulvprlError
 from mulvprl.sim import flight_suite
 

@@ -47,7 +47,7 @@ def test_sim_root_names_scale_seed_size_and_the_options_key(tmp_path: Path) -> N
 
 
 # The configs' recorder defaults: the recorder's own (the pre-lever bytes) but for free views,
-# on since the held-out suite's lever screen (docs/flight.md).
+# on since the held-out suite's lever screen (docs/experiments/2026-12-16-free-views-10-seeds.md).
 CONFIG_DEFAULTS = RecorderOptions(free_view_share=0.3)
 
 

@@ -18,6 +18,7 @@ from mulvprl.apps import eval as eval_app
 from mulvprl.checkpoints import load_trained
 from mulvprl.datamodules import read_split
 from mulvprl.errors import CheckpointError, MulvprlError
+from mulvprl.evaluation.run import data_config
 from mulvprl.tasks import STEER
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -112,7 +113,7 @@ def test_other_split_and_wrong_image_size_are_user_errors(compose_eval, tiny_sim
 def test_data_override_keeps_the_systems_sequence_keys(compose_eval, tiny_sim_root) -> None:
     cfg = compose_eval("data=sim", f"data.root={tiny_sim_root}", "data.history=7")
     run_config = load_trained(cfg.ckpt).config
-    data = eval_app.data_config(cfg, run_config)
+    data = data_config(cfg.data, run_config)
     assert data.history == run_config.data.history == 3
     assert data.root == str(tiny_sim_root)
 
@@ -248,7 +249,7 @@ def test_stale_pictures_of_an_earlier_evaluation_are_removed(compose_eval) -> No
 
 def test_eval_builds_its_loggers_with_the_training_builder(compose_eval, monkeypatch) -> None:
     # Issue 14: the logger builder existed twice (apps/loggers.py and apps/eval.py).
-    from mulvprl.apps import loggers
+    from mulvprl.training import loggers
 
     jobs = []
 

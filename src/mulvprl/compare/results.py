@@ -423,7 +423,8 @@ def _method(info: ProtocolInfo, settings: Mapping[str, Any], runs: Sequence[Run]
         f"- Machine: {info.cpu}. Wall time: {info.wall_s:.0f} s ({hours:.2f} h) over "
         f"{info.sessions} session(s) of the command (training, prediction pass, this file; "
         "not the flights).",
-        "- Flights of these checkpoints in the simulator: docs/flight.md (Table 7 analogue).",
+        "- Flights of these checkpoints in the simulator: docs/experiments/table7-analogue.md "
+        "(Table 7 analogue).",
         "- Per-run W&B logs (`logger=many` is the protocol's; offline without credentials): "
         "grouped per system, tagged with the dataset, `seed=N` and `protocol=NAME`; "
         "`wandb sync outputs/paper/<data>/runs/*/*/*/wandb/offline-run-*` uploads them, and a "

@@ -30,11 +30,12 @@ from mulvprl.control.lockstep import (
     suite_flights,
 )
 from mulvprl.control.policies import (
-    LoadedPolicy,
+    FlyingPolicy,
     TrainedModel,
     Window,
     flying_policy,
     policy_from_trained,
+    reference_policy,
 )
 from mulvprl.control.recording import VideoWriter, annotate_frame, draw_flight, draw_suite
 from mulvprl.control.scores import (
@@ -77,7 +78,7 @@ __all__ = [
     "FlightRecord",
     "FlightRun",
     "FlightSpec",
-    "LoadedPolicy",
+    "FlyingPolicy",
     "McNemar",
     "Pilot",
     "PilotPerFlight",
@@ -102,6 +103,7 @@ __all__ = [
     "policy_from_trained",
     "read_frames",
     "reference_pilots",
+    "reference_policy",
     "run_drone",
     "run_on_frames",
     "suite_flights",

@@ -1,17 +1,27 @@
-"""A trained system as a flying policy: frames prepared as its training data were, and a collision
-policy of a second system for one without a collision head (as the paper flew them)."""
+"""What flies: a trained system as a flying policy (frames prepared as its training data were, and
+a collision policy of a second system for one without a collision head, as the paper flew them),
+or a reference; one record for a single flight, a suite, footage and DAgger."""
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 from torch import nn
 
+from mulvprl.control.flight import ExpertReference, Pilot, PolicyPilot, StraightReference
+from mulvprl.control.lockstep import (
+    REFERENCES,
+    BatchPilot,
+    CameraPilots,
+    FlightSpec,
+    reference_pilots,
+)
 from mulvprl.control.streaming import CombinedPolicy, StreamingPolicy
 from mulvprl.datamodules.preprocess import data_preprocess
 from mulvprl.errors import MulvprlError
+from mulvprl.sim import World
 
 
 @dataclass(frozen=True)
@@ -46,10 +56,11 @@ class Window:
 
 
 @dataclass
-class LoadedPolicy:
-    """A trained policy ready to stream, with what the flight needs to know about it."""
+class FlyingPolicy:
+    """A trained policy ready to stream (`policy`), or a reference (None), with what a flight's
+    record says about it."""
 
-    policy: StreamingPolicy | CombinedPolicy
+    policy: StreamingPolicy | CombinedPolicy | None  # None: the reference named `system`
     system: str
     frame_size: tuple[int, int]  # width, height the training frames were rendered at
     streaming: bool
@@ -57,6 +68,27 @@ class LoadedPolicy:
     coll_window: Window | None = None  # the collision policy's, with coll_ckpt
     coll_temperature: float = 1.0  # p_coll = sigmoid(logit / T) of the policy that sets the speed
     calibration: dict[str, Any] | None = None  # where T came from (for the flight record)
+    training_seed: int | None = None  # the checkpoint's run config's seed (references: none)
+
+    def pilot(self, world: World) -> Pilot:
+        """What flies one camera through `world`."""
+        if self.policy is not None:
+            return PolicyPilot(self.policy)
+        return ExpertReference(world) if self.system == "expert" else StraightReference()
+
+    def batch_pilot(self, flights: Sequence[FlightSpec]) -> BatchPilot:
+        """What flies `flights` in lockstep (the policy's streams, or a reference per flight)."""
+        if self.policy is not None:
+            return CameraPilots(self.policy)
+        return reference_pilots(self.system, flights)
+
+
+def reference_policy(name: str, frame_size: tuple[int, int]) -> FlyingPolicy:
+    """A reference (expert: the simulator's steering label; straight: steering 0), flown at
+    `frame_size`; neither predicts a collision."""
+    if name not in REFERENCES:
+        raise MulvprlError(f"policy={name}: expected one of {', '.join(REFERENCES)}")
+    return FlyingPolicy(None, name, frame_size, False)
 
 
 def policy_from_trained(
@@ -95,7 +127,7 @@ def flying_policy(
     streaming: bool = True,
     streams: int = 1,
     coll_temperature: float = 1.0,
-) -> LoadedPolicy:
+) -> FlyingPolicy:
     """The policy that flies `model` on `streams` cameras; a system without a collision head needs
     `coll`, whose collision head then decides the speed. `coll_temperature` calibrates the
     collision head that decides it (`coll`'s when given)."""
@@ -124,6 +156,6 @@ def flying_policy(
     size = (int(model.data["width"]), int(model.data["height"]))
     window = Window(policy.history, policy.step_size)
     coll_window = None if coll is None else Window(coll_policy.history, coll_policy.step_size)
-    return LoadedPolicy(
+    return FlyingPolicy(
         combined, system, size, policy.streaming, window, coll_window, coll_temperature
     )

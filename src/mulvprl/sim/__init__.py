@@ -54,6 +54,7 @@ from mulvprl.sim.worlds import NAMED_WORLDS, ROUTE, WORLD_KINDS, generate_world,
 
 __all__ = [
     "ARRIVAL",
+    "BASE_NOISE_STD",
     "BODY_RADIUS",
     "CAMERA_RATE_HZ",
     "COLLISION_THRESHOLD",
@@ -66,7 +67,6 @@ __all__ = [
     "SCALES",
     "SUITES",
     "WORLD_KINDS",
-    "BASE_NOISE_STD",
     "Camera",
     "CameraOptions",
     "CollisionRule",

@@ -15,6 +15,7 @@ from mulvprl.sim.options import Randomise
 from mulvprl.sim.textures import Lighting, atlas, floor_texture
 from mulvprl.sim.world import World
 
+
 def world_variation(rng: np.random.Generator, r: Randomise) -> tuple[float, np.random.Generator]:
     """(width scale, clutter rng) of one procedural world."""
     u = float(rng.random())

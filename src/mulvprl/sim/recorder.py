@@ -14,7 +14,7 @@ import cv2
 import numpy as np
 
 from mulvprl.errors import MulvprlError
-from mulvprl.sim.camera import Camera
+from mulvprl.sim.camera import BASE_NOISE_STD, Camera
 from mulvprl.sim.dynamics import CAMERA_RATE_HZ, Pose
 from mulvprl.sim.flights import (
     CollisionRule,
@@ -26,7 +26,6 @@ from mulvprl.sim.flights import (
 )
 from mulvprl.sim.options import Randomise, RecorderOptions, write_recording
 from mulvprl.sim.pictures import contact_sheet, draw_map
-from mulvprl.sim.camera import BASE_NOISE_STD
 from mulvprl.sim.randomise import vary_view, world_variation
 from mulvprl.sim.world import World
 from mulvprl.sim.worlds import WORLD_KINDS, WORLD_MIX, generate_world, named_world

@@ -30,9 +30,9 @@ from mulvprl.control.streaming import BatchPolicy
 from mulvprl.errors import MulvprlError
 from mulvprl.run_dir import METRICS_FILE, STAGE_DONE_FILE, write_json_atomic
 from mulvprl.sim import Camera, Pose, World
+from mulvprl.sim.camera import BASE_NOISE_STD
 from mulvprl.sim.dagger import RoundSummary, VisitedStates, read_round, recorded_worlds, write_round
 from mulvprl.sim.options import RecorderOptions
-from mulvprl.sim.camera import BASE_NOISE_STD
 from mulvprl.tasks import TRAINING
 from mulvprl.training.console import PhaseTimer
 from mulvprl.training.sim_data import Worlds, recorder_options, sim_worlds

@@ -1,0 +1,407 @@
+"""The paper's comparison as one resumable protocol (mulvprl-paper, docs/RESULTS.md).
+
+Every system × every seed through one `mulvprl-train --multirun` with the protocol preset
+(conf/protocol/), then the Table 6 runs (mirrored training data), then per-frame test predictions
+of every finished run (mulvprl-eval's predictions.csv), then RESULTS.md; with flying, every
+finished run's policy flown through the held-out suite and the Table 7 analogue. Each phase skips
+what is done, so running it again after an interruption continues where it stopped; OUT's
+protocol.json records every session (command, CPU, threads, wall time, what it flew).
+
+The configs (train, eval, fly) come from a `Compose` the caller passes: this module knows their
+keys, not how they are found.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing
+import os
+import shutil
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+
+import torch
+from omegaconf import DictConfig, OmegaConf
+
+from mulvprl.compare import Run, find_runs
+from mulvprl.compare.frames import predictions_file
+from mulvprl.compare.results import MIRROR_OVERRIDE, ProtocolInfo, is_mirrored, write_results
+from mulvprl.compare.runs import FINISHED
+from mulvprl.compare.table7 import load_suite_run, paper_table7, replace_between_markers, table7
+from mulvprl.control.pilots import PilotChoice
+from mulvprl.control.runs import FlightOptions, run_suite
+from mulvprl.errors import MulvprlError
+from mulvprl.evaluation.run import EvalOptions, evaluate_checkpoint
+from mulvprl.run_dir import METRICS_FILE, write_json_atomic
+
+RECORD_FILE = "protocol.json"
+SCREEN = Path("bench") / "results" / "protocol.json"
+SYSTEMS_BENCH = Path("bench") / "results" / "systems.json"
+# (config name, overrides) -> the composed config, e.g. Hydra's compose of mulvprl.conf
+Compose = Callable[[str, Sequence[str]], DictConfig]
+
+
+@dataclass(frozen=True)
+class Flying:
+    """Fly every finished Tables 2-4 run through `suite` once per flight seed, `jobs` runs at
+    once; `doc`: the document whose marked section gets the Table 7 analogue too."""
+
+    suite: str
+    flight_seeds: tuple[int, ...]
+    jobs: int
+    doc: Path | None
+
+
+@dataclass(frozen=True)
+class PaperProtocol:
+    """Which systems and seeds, with which `protocol` preset and mulvprl-train `overrides`, into
+    the folder `out`; `results`: the RESULTS.md it writes. `threads`: CPU threads of each job
+    (training, with Hydra's basic launcher one job at a time; evaluation; each flight job).
+    `train` false: no training, only evaluation and the documents (--report-only)."""
+
+    systems: tuple[str, ...]
+    seeds: tuple[int, ...]
+    mirror_systems: tuple[str, ...]
+    mirror_seeds: tuple[int, ...] | None  # None: the seeds
+    protocol: str
+    overrides: tuple[str, ...]
+    out: Path
+    results: Path
+    threads: int
+    bootstrap: int
+    train: bool = True
+    flying: Flying | None = None
+
+
+def data_choice(overrides: Sequence[str]) -> str:
+    """The `data=` choice among the overrides: sim unless one says otherwise."""
+    choices = [o.split("=", 1)[1] for o in overrides if o.startswith("data=")]
+    return choices[-1] if choices else "sim"
+
+
+def train_commands(plan: PaperProtocol) -> list[list[str]]:
+    """The two multiruns: the main protocol, then the Table 6 systems with mirrored data. Seeds
+    vary slowest, so an interrupted protocol has every system at the first seeds."""
+    base = [sys.executable, "-m", "mulvprl.apps.train", "--multirun"]
+    common = [f"protocol={plan.protocol}", f"hydra.sweep.dir={plan.out / 'runs'}", "report=false"]
+    experiments = f"experiment={','.join(plan.systems)}"
+    commands = [[*base, _seeds(plan.seeds), experiments, *common, *plan.overrides]]
+    mirror_seeds = plan.seeds if plan.mirror_seeds is None else plan.mirror_seeds
+    if plan.mirror_systems and mirror_seeds:
+        mirror = [_seeds(mirror_seeds), f"experiment={','.join(plan.mirror_systems)}"]
+        commands.append([*base, *mirror, *common, *plan.overrides, MIRROR_OVERRIDE])
+    return commands
+
+
+def _seeds(seeds: Sequence[int]) -> str:
+    return "seed=" + ",".join(map(str, seeds))
+
+
+def run_training(command: list[str], threads: int | None, tick: Callable[[], None]) -> int:
+    """The multirun; with Hydra's basic launcher one job at a time, each with `threads` CPU
+    threads (None: left to the launcher, e.g. SLURM's cpus_per_task). `tick` runs every minute,
+    so that a killed session still records its wall time."""
+    names = ("OMP_NUM_THREADS", "MKL_NUM_THREADS")
+    threads_env = {k: str(threads) for k in names} if threads is not None else {}
+    print("mulvprl-paper: " + " ".join(command[2:]), flush=True)
+    process = subprocess.Popen(command, env={**os.environ, **threads_env})
+    while True:
+        try:
+            return process.wait(timeout=60)
+        except subprocess.TimeoutExpired:
+            tick()
+
+
+def evaluate_runs(runs_root: Path, compose: Compose) -> list[Path]:
+    """predictions.csv of each finished run that lacks one: mulvprl-eval of the final stage's
+    tested checkpoint on the test split, in this process, without pictures."""
+    if not runs_root.is_dir():
+        return []
+    runs, _ = find_runs([runs_root])
+    written = []
+    for run in runs:
+        path = predictions_file(run)
+        if path is None or path.is_file():
+            continue
+        cfg = compose("eval", ["pictures=false", "maps=[]"])
+        # Set after composing: a run folder's name holds '=' and ',' (Hydra override syntax).
+        OmegaConf.update(cfg, "ckpt", str(run.metrics["checkpoints"][run.stages[-1].name]))
+        OmegaConf.update(cfg, "out_dir", str(path.parent))
+        evaluated = evaluate_checkpoint(EvalOptions.from_mapping(cfg))
+        print(f"mulvprl-eval: {cfg.split} of {evaluated.run_info['data']} -> {path.parent}")
+        written.append(path)
+    return written
+
+
+def _final_checkpoint(run: Run) -> Path:
+    return Path(run.metrics["checkpoints"][run.stages[-1].name])
+
+
+def _shown(path: Path) -> str:
+    """`path` relative to the working directory where it lies below it (for the docs)."""
+    try:
+        return str(path.resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(path)
+
+
+def fly_runs(
+    runs_root: Path,
+    flights_root: Path,
+    flying: Flying,
+    threads: int,
+    compose: Compose,
+    coll_system: str = "mulvprl",
+) -> tuple[list[Path], dict[str, str], int]:
+    """Fly the final checkpoint of every finished Tables 2-4 run (not Table 6's mirrored ones)
+    through the suite, with mulvprl-fly's defaults, into FLIGHTS/<system>/seed=<s>; a folder
+    with metrics.json is done and kept. A system without a collision head flies with the
+    collision head of `coll_system`'s run of the same seed, as the paper flew its steering-only
+    baselines with MulVPRL's. `flying.jobs` runs fly at once, each in its own process with
+    `threads` threads. Returns the suite run folders, per run that cannot fly why, and how many
+    it flew now."""
+    if not runs_root.is_dir():
+        return [], {}, 0
+    runs, _ = find_runs([runs_root])
+    finished = [r for r in runs if r.status == FINISHED and not is_mirrored(r)]
+    lenders = {r.seed: r for r in finished if r.system == coll_system}
+    folders: list[Path] = []
+    cannot: dict[str, str] = {}
+    todo: dict[str, SuiteFlight] = {}
+    for run in sorted(finished, key=lambda r: (r.system, r.seed if r.seed is not None else -1)):
+        name = f"{run.system} seed {run.seed}"
+        if "test/steer_rmse" not in run.metrics:
+            cannot[name] = "no steering head (it flies only as another system's coll_ckpt)"
+            continue
+        coll_ckpt = None
+        if "test/coll_acc" not in run.metrics:
+            lender = lenders.get(run.seed)
+            if lender is None:
+                cannot[name] = f"no collision head, and no finished {coll_system} run of its seed"
+                continue
+            coll_ckpt = _final_checkpoint(lender)
+        folder = flights_root / run.system / f"seed={run.seed}"
+        folders.append(folder)
+        if not (folder / METRICS_FILE).is_file():
+            seeds = ",".join(map(str, flying.flight_seeds))
+            cfg = compose("fly", [f"suite={flying.suite}", f"flight_seeds=[{seeds}]"])
+            # Set after composing: run folders' names hold '=' and ',' (Hydra override syntax).
+            OmegaConf.update(cfg, "ckpt", str(_final_checkpoint(run)))
+            OmegaConf.update(cfg, "coll_ckpt", None if coll_ckpt is None else str(coll_ckpt))
+            OmegaConf.update(cfg, "threads", threads)
+            todo[name] = SuiteFlight.from_config(cfg, folder)
+    errors: dict[str, str | None] = {}
+
+    def done(name: str, error: str | None) -> None:
+        errors[name] = error
+        if error is None:
+            folder = todo[name].folder
+            print(f"mulvprl-paper: flew {name} through {flying.suite} -> {folder}", flush=True)
+
+    if flying.jobs <= 1:
+        for name, flight in todo.items():
+            done(name, flight.fly())
+    else:
+        spawn = multiprocessing.get_context("spawn")  # no forked torch thread pools
+        with ProcessPoolExecutor(max_workers=flying.jobs, mp_context=spawn) as pool:
+            futures = {pool.submit(todo[name].fly): name for name in todo}
+            for future in as_completed(futures):
+                done(futures[future], future.result())
+    for name, error in errors.items():
+        if error is not None:
+            cannot[name] = error
+            folders.remove(todo[name].folder)
+    return folders, cannot, sum(error is None for error in errors.values())
+
+
+@dataclass(frozen=True)
+class SuiteFlight:
+    """One run's suite flight as plain values, which a spawned process takes (a config composed
+    with structured schemas does not pickle)."""
+
+    config: str  # mulvprl-fly's config as YAML: the run's .hydra/config.yaml
+    choice: PilotChoice
+    options: FlightOptions
+    suite: str
+    flight_seeds: tuple[int, ...]
+    streams: int | None
+    folder: Path
+
+    @classmethod
+    def from_config(cls, cfg: DictConfig, folder: Path) -> SuiteFlight:
+        choice, options = PilotChoice.from_mapping(cfg), FlightOptions.from_mapping(cfg)
+        seeds = tuple(int(s) for s in cfg.flight_seeds)
+        streams = None if cfg.streams is None else int(cfg.streams)
+        return cls(OmegaConf.to_yaml(cfg), choice, options, str(cfg.suite), seeds, streams, folder)
+
+    def fly(self) -> str | None:
+        """Fly the suite into `folder`; the user error that stopped it, if one did."""
+        # Hydra's record of the flight, so that mulvprl-compare finds it as a run
+        (self.folder / ".hydra").mkdir(parents=True, exist_ok=True)
+        (self.folder / ".hydra" / "config.yaml").write_text(self.config, encoding="utf-8")
+        try:
+            run_suite(
+                self.choice, self.suite, self.flight_seeds, self.options, self.folder, self.streams
+            )
+        except MulvprlError as error:
+            shutil.rmtree(self.folder)  # no half-written flight for mulvprl-compare to list
+            return str(error)
+        return None
+
+
+def write_table7(
+    folders: list[Path],
+    cannot: dict[str, str],
+    out: Path,
+    doc: Path | None,
+    systems: Sequence[str],
+    made_by: str,
+) -> str:
+    """OUT/table7.md (and the marked section of `doc`): the Table 7 analogue and the paper's;
+    `made_by` says which commands flew them, on what machine and how long."""
+    runs = [load_suite_run(folder) for folder in folders]
+    lines = [
+        made_by,
+        "",
+        f"Written by `mulvprl-paper --fly` from {len(runs)} suite runs in "
+        f"`{_shown(out / 'flights')}`: "
+        "each finished Tables 2–4 run's final checkpoint flown once per flight seed through "
+        "every world of the suite with mulvprl-fly's defaults (the authors' controller, "
+        "V_max 0.2 m/s everywhere). `+mulvprl_coll`: a steering-only system whose speed the "
+        "same seed's MulVPRL collision head sets, as the paper flew them. corridor1/2: "
+        "flights that reached the end (within 2 m) and the path flown, mean ± sd over "
+        "the flights; routes, rooms/offices/dead end, suite: success rates per training "
+        "seed, mean ± sd. Paired flights: McNemar's exact test against MulVPRL on the "
+        "flights both flew (same training seed, world and flight seed), p Holm-adjusted over "
+        "the rows.",
+        "",
+        *(table7(runs, systems) if runs else ["No suite run yet."]),
+        "",
+        "The paper's Table 7 (real corridors, Corridor 2 at V_max 0.3 m/s):",
+        "",
+        *paper_table7(),
+    ]
+    if cannot:
+        lines += ["", "Not flown:", *(f"- {name}: {why}" for name, why in sorted(cannot.items()))]
+    text = "\n".join(lines) + "\n"
+    (out / "table7.md").write_text(text)
+    if doc is not None:
+        replace_between_markers(doc, text)
+    return text
+
+
+def training_threads(sessions: list[dict]) -> tuple[int, ...]:
+    """The thread counts per job of the sessions that trained (sessions recorded before
+    `trained` existed count when they were not --report-only)."""
+    trained = [s for s in sessions if s.get("trained", "--report-only" not in s.get("command", ""))]
+    return tuple(sorted({int(s["threads"]) for s in trained if s.get("threads") is not None}))
+
+
+def flight_sessions(record: dict) -> str:
+    """Which sessions of the command flew the Table 7 runs, how, on what and how long."""
+    flew = [s for s in record["sessions"] if s.get("flown")]
+    if not flew:
+        return "No flights flown yet."
+    parts = [
+        f"`{s['command']}` on {s['cpu']} ({s['flown']} suite runs, {s['fly_jobs']} flight "
+        f"job(s) at a time with {s['threads']} thread(s) each, {s['fly_s']:.0f} s)"
+        for s in flew
+    ]
+    return "Flown by " + "; ".join(parts) + "."
+
+
+def protocol_settings(protocol: str, overrides: Sequence[str], compose: Compose) -> dict:
+    """Frame size, batch and step budget of the protocol as these overrides compose it."""
+    keep = [o for o in overrides if not o.startswith(("hydra.", "launcher="))]
+    cfg = compose("train", [f"protocol={protocol}", *keep])
+    data, trainer = cfg.data, cfg.trainer
+    return {
+        "data": data.name,
+        "width": data.width,
+        "height": data.height,
+        "batch_size": data.batch_size,
+        "max_steps": trainer.max_steps,
+    }
+
+
+def cpu_model() -> str:
+    try:
+        lines = subprocess.run(["lscpu"], capture_output=True, text=True).stdout.splitlines()
+    except OSError:
+        return "unknown CPU"
+    names = [line.split(":", 1)[1].strip() for line in lines if line.startswith("Model name")]
+    return names[0] if names else "unknown CPU"
+
+
+def read_json(path: Path) -> dict | None:
+    return json.loads(path.read_text()) if path.is_file() else None
+
+
+def run_protocol(plan: PaperProtocol, command_line: str, compose: Compose) -> None:
+    """Train what is not trained, evaluate what is not evaluated, write RESULTS.md (and fly,
+    and write the Table 7 analogue); `command_line` is recorded as this session's."""
+    out = plan.out
+    commands = train_commands(plan) if plan.train else []
+    out.mkdir(parents=True, exist_ok=True)
+    record_path = out / RECORD_FILE
+    record = read_json(record_path) or {"sessions": []}
+    session = {"start": datetime.now(timezone.utc).isoformat(timespec="seconds"), "wall_s": 0.0}
+    session |= {"command": command_line, "cpu": cpu_model(), "threads": plan.threads}
+    record["sessions"].append(session)
+    start = time.perf_counter()
+
+    def tick() -> None:
+        session["wall_s"] = time.perf_counter() - start
+        write_json_atomic(record_path, record)
+
+    session["trained"] = bool(commands)
+    failed = 0
+    launcher = any(o.startswith("launcher=") for o in plan.overrides)
+    for command in commands:
+        failed += run_training(command, None if launcher else plan.threads, tick) != 0
+        tick()
+    torch.set_num_threads(plan.threads)
+    evaluate_runs(out / "runs", compose)
+    tick()
+    info = ProtocolInfo(
+        command=command_line,
+        cpu=session["cpu"],
+        # the flight phase has its own time, in the Table 7 analogue
+        wall_s=sum(s["wall_s"] - s.get("fly_s", 0.0) for s in record["sessions"]),
+        sessions=len(record["sessions"]),
+        threads=training_threads(record["sessions"]),
+        seeds=plan.seeds,
+        protocol=plan.protocol,
+        settings=protocol_settings(plan.protocol, plan.overrides, compose),
+        mirror_systems=plan.mirror_systems,
+        mirror_seeds=plan.mirror_seeds,
+    )
+    text = write_results(
+        out / "runs",
+        plan.results,
+        info,
+        screen=read_json(SCREEN),
+        systems_bench=read_json(SYSTEMS_BENCH),
+        n_boot=plan.bootstrap,
+    )
+    print(f"mulvprl-paper: wrote {plan.results} ({len(text.splitlines())} lines)")
+    flying = plan.flying
+    if flying is not None:
+        fly_start = time.perf_counter()
+        folders, cannot, flown = fly_runs(
+            out / "runs", out / "flights", flying, plan.threads, compose
+        )
+        session |= {"fly_s": time.perf_counter() - fly_start, "fly_jobs": flying.jobs}
+        session["flown"] = flown
+        tick()
+        write_table7(folders, cannot, out, flying.doc, plan.systems, flight_sessions(record))
+        doc = flying.doc
+        print(f"mulvprl-paper: wrote {out / 'table7.md'}" + (f" and {doc}" if doc else ""))
+    if failed:
+        raise MulvprlError(f"{failed} training multirun(s) had failed jobs (listed above)")
