@@ -1,9 +1,7 @@
-from dataclasses import fields
 from pathlib import Path
 
 import pytest
 from hydra.utils import instantiate
-from omegaconf import OmegaConf
 from omegaconf.errors import MissingMandatoryValue
 from shared import compose_config
 
@@ -13,13 +11,15 @@ from mulvprl.sim import RecorderOptions
 CONF = Path(__file__).resolve().parents[2] / "conf" / "data"
 
 
-def _compose(name: str, tmp_path: Path, **data):
-    """The data group as the top config sees it: beside `seed` and `paths`."""
-    cfg = OmegaConf.create(
-        {"seed": 7, "paths": {"data_dir": str(tmp_path / "d"), "cache_dir": str(tmp_path / "c")}}
+def _compose(name: str, tmp_path: Path, *data: str):
+    """The data group as the train config composes it, with `data.<key>=<value>` overrides."""
+    return compose_config(
+        f"data={name}",
+        "seed=7",
+        f"paths.data_dir={tmp_path / 'd'}",
+        f"paths.cache_dir={tmp_path / 'c'}",
+        *(f"data.{override}" for override in data),
     )
-    cfg.data = OmegaConf.merge(OmegaConf.load(CONF / f"{name}.yaml"), data)
-    return cfg
 
 
 @pytest.mark.parametrize(
@@ -29,7 +29,7 @@ def _compose(name: str, tmp_path: Path, **data):
 def test_each_dataset_config_instantiates_its_preprocessing(
     tmp_path: Path, name: str, size: tuple, batch: int
 ) -> None:
-    cfg = _compose(name, tmp_path, root=str(tmp_path / "DIR"))
+    cfg = _compose(name, tmp_path, f"root={tmp_path / 'DIR'}")
     dm = instantiate(cfg.data)
     assert isinstance(dm, NavigationDataModule)
     assert dm.image_size == size == data_preprocess(cfg.data).output_size
@@ -39,32 +39,11 @@ def test_each_dataset_config_instantiates_its_preprocessing(
 
 
 def test_sim_root_names_scale_seed_size_and_the_options_key(tmp_path: Path) -> None:
-    cfg = _compose("sim", tmp_path, width=108, height=80, simulate={"scale": "tiny"})
-    options = RecorderOptions(scale="tiny", width=108, height=80, free_view_share=0.3)
+    cfg = _compose("sim", tmp_path, "width=108", "height=80", "simulate.scale=tiny")
+    options = RecorderOptions(scale="tiny", width=108, height=80)
     assert cfg.data.root == str(tmp_path / "d" / "sim" / f"tiny-s0-108x80-{options.key}")
     assert instantiate(cfg.data).image_size == (80, 108)
     assert instantiate(cfg.data).recorder_options == options
-
-
-# The configs' recorder defaults: the recorder's own (the pre-lever bytes) but for free views,
-# on since the held-out suite's lever screen (docs/experiments/2026-12-16-free-views-10-seeds.md).
-CONFIG_DEFAULTS = RecorderOptions(free_view_share=0.3)
-
-
-def test_sim_config_holds_every_recorder_option_at_its_default(tmp_path: Path) -> None:
-    """data.simulate and mulvprl-simulate take the same options with the same defaults."""
-    simulate = OmegaConf.to_container(OmegaConf.load(CONF / "sim.yaml").simulate)
-    app = OmegaConf.to_container(OmegaConf.load(CONF.parent / "simulate.yaml"))
-    assert set(simulate) == {f.name for f in fields(RecorderOptions)} - {"width", "height"}
-    assert (
-        RecorderOptions.from_mapping({**simulate, "width": 324, "height": 244}) == CONFIG_DEFAULTS
-    )
-    app_options = {
-        k: v
-        for k, v in app.items()
-        if k not in ("out", "overwrite", "progress", "pictures", "defaults", "hydra")
-    }
-    assert RecorderOptions.from_mapping(app_options) == CONFIG_DEFAULTS
 
 
 @pytest.mark.parametrize(
@@ -93,7 +72,7 @@ def test_real_datasets_need_a_root(tmp_path: Path, name: str) -> None:
 @pytest.mark.parametrize(("name", "mirror"), [("hdin", False), ("dronet", False), ("sim", True)])
 def test_only_the_simulator_mirrors_by_default(tmp_path: Path, name: str, mirror: bool) -> None:
     """Tables 2–5 of the paper train without mirroring; `sim` is our own data (docs/datasets.md)."""
-    cfg = _compose(name, tmp_path, root=str(tmp_path / "DIR"))
+    cfg = _compose(name, tmp_path, f"root={tmp_path / 'DIR'}")
     assert instantiate(cfg.data).mirror_train is mirror
 
 

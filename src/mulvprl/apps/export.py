@@ -36,6 +36,7 @@ from mulvprl.export import (
 )
 from mulvprl.metrics import NavigationMetrics
 from mulvprl.run_dir import write_json_atomic
+from mulvprl.tasks import COLL_KEY, STEER_KEY
 
 SUFFIX = {"onnx": ".onnx", "torchscript": ".pt"}
 
@@ -74,9 +75,9 @@ def exported_metrics(runner: Runner, config: DictConfig, tasks: tuple[str, ...])
     metrics = NavigationMetrics(tasks, references=False)
     for batch in split_batches(config, "testing"):
         outs = np.stack([np.concatenate(runner(w[None].numpy())) for w in batch["frames"]])
-        outputs = {"steer": torch.from_numpy(outs[:, 0])}
-        if "coll" in tasks:
-            outputs["coll"] = torch.logit(torch.from_numpy(outs[:, 1]).double(), eps=1e-7).float()
+        outputs = {STEER_KEY: torch.from_numpy(outs[:, 0])}
+        if COLL_KEY in tasks:
+            outputs[COLL_KEY] = torch.logit(torch.from_numpy(outs[:, 1]).double(), eps=1e-7).float()
         metrics.update(outputs, batch)
     return {k: float(v) for k, v in metrics.compute().items()}
 
@@ -157,7 +158,7 @@ def export_checkpoint(cfg: DictConfig) -> dict[str, Any]:
             # one frame = one encoder pass + the temporal model and heads on the window
             "frames_per_s": 1.0 / (1.0 / enc_fps + 1.0 / win_fps),
         }
-    tasks = ("steer", "coll") if "coll_prob" in names else ("steer",)
+    tasks = (STEER_KEY, COLL_KEY) if "coll_prob" in names else (STEER_KEY,)
     if cfg.metrics:
         report["test_metrics"] = {"exported": exported_metrics(policy, config, tasks)}
     if cfg.quantize == "int8":

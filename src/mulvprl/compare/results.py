@@ -15,6 +15,7 @@ from mulvprl.compare.frames import common_frames, frame_values, predictions_file
 from mulvprl.compare.runs import Run, find_runs
 from mulvprl.compare.stats import Difference, bootstrap_difference, holm, mean, rmse
 from mulvprl.compare.tables import format_stat
+from mulvprl.tasks import COLL_KEY, STEER_KEY
 
 MIRROR_OVERRIDE = "data.mirror_train=true"
 MIRROR_SYSTEMS = ("dronet_sl", "deepexplorer_sil", "deepexplorer_mulvprl", "mulvprl")
@@ -48,7 +49,7 @@ EVA_FLOOR = 0.2
 ACC_MARGIN = 0.1
 ALPHA = 0.05
 # Per-task comparison: metric key, per-frame metric, direction (-1: lower is better).
-TASKS = {"steer": ("test/steer_rmse", rmse, -1), "coll": ("test/coll_acc", mean, 1)}
+TASKS = {STEER_KEY: ("test/steer_rmse", rmse, -1), COLL_KEY: ("test/coll_acc", mean, 1)}
 # The Table 2 columns, in order.
 TABLE2_METRICS = (
     "test/steer_rmse",
@@ -329,7 +330,7 @@ def _differences(
         rows.append(
             [
                 c.baseline,
-                "steer RMSE" if c.task == "steer" else "coll acc",
+                "steer RMSE" if c.task == STEER_KEY else "coll acc",
                 _cell(main[REFERENCE], key),
                 _cell(main[c.baseline], key),
                 f"{d.estimate:+.4f}",

@@ -8,7 +8,7 @@ caches reused), and the new experiments are written beside them, named `dagger<r
 collision rule). They are rendered and labelled as the recorder would have: its camera, the
 dataset's collision rule and, where the dataset randomises the training split's looks, a look
 drawn per experiment; `recording.json` is the previous dataset's (its options hold for the new
-experiments too). Torch-free: the flying is `mulvprl.control.dagger`'s.
+experiments too). Torch-free: the flying is `mulvprl.training.dagger`'s.
 """
 
 from __future__ import annotations
