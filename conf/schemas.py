@@ -44,9 +44,7 @@ def defaults_of(cls: type, exclude: Iterable[str] = ()) -> dict[str, Any]:
     }
 
 
-def schema(
-    name: str, cls: type, exclude: Iterable[str] = (), app_keys: Iterable[str] = ()
-) -> type:
+def schema(name: str, cls: type, exclude: Iterable[str] = (), app_keys: Iterable[str] = ()) -> type:
     """A dataclass with `cls`'s fields (less `exclude`) and defaults, every field typed Any, and
     `app_keys` (null here) for an app whose YAML file gives their values beside the options."""
     values = {**defaults_of(cls, exclude), **dict.fromkeys(app_keys)}
