@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from html import escape
 
 import numpy as np
@@ -29,19 +30,38 @@ def nice_ticks(low: float, high: float, target: int = 5) -> np.ndarray:
     return np.arange(start, max(stop, start + 1) + 1) * step
 
 
+MAX_LABEL = 44  # characters of a row label; longer ones are cut short (the full one on hover)
+
+
+def stat_of(values: Sequence[float]) -> Stat | None:
+    """Mean and sample standard deviation (ddof=1) of per-seed values, as the tables give them."""
+    if not values:
+        return None
+    array = np.asarray(values, dtype=float)
+    std = float(array.std(ddof=1)) if len(array) > 1 else None
+    return Stat(float(array.mean()), std, len(array))
+
+
 def bar_chart(
-    title: str, labels: list[str], stats: list[Stat | None], colours: list[str], decimals: int = 3
+    title: str,
+    labels: list[str],
+    stats: list[Stat | None],
+    colours: list[str],
+    decimals: int = 3,
+    dots: Sequence[Sequence[float]] | None = None,
 ) -> str:
-    """Horizontal bars of the means with ±1 std whiskers; a row without the metric says so."""
+    """Horizontal bars of the means with ±1 std whiskers, and where given one dot per seed's
+    value; a row without the metric says so."""
     mean = np.array([np.nan if s is None else s.mean for s in stats])
     std = np.array([np.nan if s is None or s.std is None else s.std for s in stats])
     spread = np.nan_to_num(std)
+    points = np.array([v for row in dots or () for v in row if math.isfinite(v)], dtype=float)
     ends = np.concatenate(
-        [[0.0], (mean - spread)[np.isfinite(mean)], (mean + spread)[np.isfinite(mean)]]
+        [[0.0], (mean - spread)[np.isfinite(mean)], (mean + spread)[np.isfinite(mean)], points]
     )
     ticks = nice_ticks(float(ends.min()), float(ends.max()))
     lo, hi = float(ticks[0]), float(ticks[-1])
-    left = 12 + LABEL_CHAR * max(len(label) for label in labels)
+    left = 12 + LABEL_CHAR * min(MAX_LABEL, max(len(label) for label in labels))
     width = left + PLOT_WIDTH + VALUE_MARGIN
     height = TOP + ROW * len(labels) + AXIS
 
@@ -66,8 +86,10 @@ def bar_chart(
     parts.append(f'<text x="{centre:.1f}" y="{axis_y + 31}" class="axis">{escape(title)}</text>')
     for i, (label, m, s, colour) in enumerate(zip(labels, mean, std, colours, strict=True)):
         cy = TOP + ROW * i + ROW / 2
+        shown = label if len(label) <= MAX_LABEL else label[: MAX_LABEL - 1] + "…"
         parts.append(
-            f'<text x="{left - 8:.1f}" y="{cy + 4:.1f}" class="label">{escape(label)}</text>'
+            f'<text x="{left - 8:.1f}" y="{cy + 4:.1f}" class="label">'
+            f"<title>{escape(label)}</title>{escape(shown)}</text>"
         )
         if not np.isfinite(m):
             parts.append(
@@ -89,6 +111,14 @@ def bar_chart(
             )
             value += f" ± {s:.{decimals}f}"
             right = max(right, b)
+        row = [v for v in (dots[i] if dots else ()) if math.isfinite(v)]
+        for k, v in enumerate(row):
+            dy = (k % 3 - 1) * 4.0  # a little apart, so that equal values still show as dots
+            parts.append(
+                f'<circle cx="{float(x(v)):.1f}" cy="{cy + dy:.1f}" r="3.2" class="seed"/>'
+            )
+        if row:
+            right = max(right, float(x(max(row))))
         parts.append(f'<text x="{right + 6:.1f}" y="{cy + 4:.1f}" class="value">{value}</text>')
     parts.append("</svg>")
     return "\n".join(parts)

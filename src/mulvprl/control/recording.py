@@ -10,25 +10,86 @@ import cv2
 import numpy as np
 
 from mulvprl.control.controller import Command
-from mulvprl.control.flight import FlightRecord
+from mulvprl.control.flight import SUCCESSES, FlightRecord
 from mulvprl.control.streaming import Prediction
 from mulvprl.errors import MulvprlError
 from mulvprl.sim import World
-from mulvprl.sim.pictures import draw_map
+from mulvprl.sim.pictures import (
+    CENTRELINE_ITEM,
+    COLLISION_ITEM,
+    INK,
+    LABEL_SCALE,
+    MUTED,
+    PATH_COLOURS,
+    START_ITEM,
+    TITLE_SCALE,
+    WALL_ITEM,
+    LegendItem,
+    MapView,
+    compose,
+    draw_collision,
+    draw_end,
+    draw_path,
+    draw_start,
+    draw_world,
+    fit_text,
+    footer,
+    line_height,
+    picture_width,
+    put_text,
+    text_band,
+    text_size,
+)
 
 VIDEO_SUFFIXES = (".mp4", ".avi", ".gif")
 
 
-def draw_flight(world: World, record: FlightRecord, px_per_m: float = 25.0) -> np.ndarray:
-    """Top-down BGR map of the flown path (red, with a dot where it collided) and its numbers."""
-    crashed = [record.poses] if record.outcome == "collision" else []
-    image = draw_map(world, [] if crashed else [record.poses], crashed, px_per_m=px_per_m)
-    text = (
-        f"{record.outcome}: {record.path_length_m:.1f} m in {record.time_s:.0f} s, "
-        f"progress {record.progress_m:.1f}/{record.world_length_m:.1f} m"
+def draw_flight(
+    world: World, record: FlightRecord, system: str | None = None, px_per_m: float | None = None
+) -> np.ndarray:
+    """Top-down BGR map of one flight: a title band (system, world, outcome, path length, time,
+    progress), the map with the flown path, the start and where it ended (a cross where it
+    collided), then a legend and a scale bar in metres. `px_per_m` None: MAP_LONG_SIDE px."""
+    view = MapView.of(world, px_per_m)
+    img = draw_world(world, view)
+    colour = PATH_COLOURS[0]
+    draw_path(img, view, record.poses, colour, 2)
+    draw_start(img, view.point(world.start.xy))
+    end_item = _draw_outcome(img, view, record, colour)
+    width = picture_width(view)
+    who = system or "flight"
+    seed = "" if record.seed is None else f", seed {record.seed}"
+    goal = record.world_length_m if record.goal_m is None else record.goal_m
+    header = text_band(
+        [
+            (f"{who} in {record.world}: {record.outcome}", TITLE_SCALE, 2, INK),
+            (
+                f"path {record.path_length_m:.1f} m in {record.time_s:.1f} s"
+                f" ({record.mean_speed:.2f} m/s), progress {record.progress_m:.1f} of "
+                f"{goal:.1f} m ({record.progress_fraction:.0%}){seed}",
+                LABEL_SCALE,
+                1,
+                MUTED,
+            ),
+        ],
+        width,
     )
-    cv2.putText(image, text, (8, 40), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (0, 0, 0), 1, cv2.LINE_AA)
-    return image
+    items = [("line", colour, "flown path"), START_ITEM, end_item, WALL_ITEM, CENTRELINE_ITEM]
+    return compose(header, img, [footer(items, width, view.px_per_m)], width)
+
+
+def _draw_outcome(
+    img: np.ndarray, view: MapView, record: FlightRecord, colour: tuple[int, int, int]
+) -> LegendItem:
+    """Mark where the flight ended; its legend entry."""
+    if not len(record.poses):
+        return ("end", colour, "end")
+    at = view.point(record.poses[-1, :2])
+    if record.outcome == "collision":
+        draw_collision(img, at)
+        return COLLISION_ITEM
+    draw_end(img, at, colour)
+    return ("end", colour, f"end ({record.outcome})")
 
 
 def annotate_frame(
@@ -122,37 +183,101 @@ class VideoWriter:
 def draw_suite(
     worlds: Sequence[World],
     records: Sequence[Sequence[FlightRecord]],
-    cell: tuple[int, int] = (420, 320),
-    columns: int = 6,
+    system: str | None = None,
+    suite: str | None = None,
+    cell: tuple[int, int] = (420, 340),
+    columns: int = 4,
 ) -> np.ndarray:
-    """One BGR picture of a suite: per world its map (named in the corner) with every flight's
-    path (red where it collided) and their outcomes below, drawn to fit a `cell` (W, H) of a
-    grid."""
+    """One BGR picture of a suite: a title (system, suite, success over all flights) with a
+    legend of the flight seeds' colours, then a grid with per world its name, its map with every
+    flight's path in its seed's colour (a red cross where it collided, a square where it ended
+    otherwise) and per seed its outcome below; each grid cell is `cell` (W, H) px."""
     width, height = cell
+    seeds = [r.seed for r in records[0]] if records else []
+    most = max((len(flown) for flown in records), default=0)
+    colours = [PATH_COLOURS[i % len(PATH_COLOURS)] for i in range(most)]
+    label_h = line_height()
     tiles = []
     for world, flown in zip(worlds, records, strict=True):
-        crashed = [r.poses for r in flown if r.outcome == "collision"]
-        paths = [r.poses for r in flown if r.outcome != "collision"]
-        extent = np.ptp(world.segments.reshape(-1, 2), axis=0) + 1.0  # draw_map's 0.5 m margins
-        px_per_m = min(width / extent[0], (height - 22) / extent[1])
-        image = draw_map(world, paths, crashed, px_per_m=px_per_m)[: height - 22, :width]
+        name = fit_text(f"{world.name} ({sum(r.success for r in flown)}/{len(flown)})", width - 8)
+        outcomes = [
+            (f"{_seed_name(r.seed)}: {r.outcome}, {r.progress_fraction:.0%}", colour)
+            for r, colour in zip(flown, colours, strict=False)
+        ]
+        below = _flowed(outcomes, width - 8)
+        map_h = height - label_h - 8 - len(below) * label_h - 6
+        view = MapView.of(world, fit=(width - 8, max(map_h, 20)))
+        img = draw_world(world, view)
+        for i, (r, colour) in enumerate(zip(flown, colours, strict=False)):
+            # the first seed's path widest, so that paths flown alike show as stripes
+            draw_path(img, view, r.poses, colour, 2 + 2 * max(0, min(len(flown), 4) - 1 - i))
+        draw_start(img, view.point(world.start.xy), r=5)
+        for r, colour in zip(flown, colours, strict=False):
+            if len(r.poses):
+                at = view.point(r.poses[-1, :2])
+                if r.outcome == "collision":
+                    draw_collision(img, at, 5)
+                else:
+                    draw_end(img, at, colour, 4)
         tile = np.full((height, width, 3), 255, dtype=np.uint8)
-        tile[: image.shape[0], : image.shape[1]] = image
-        outcomes = ", ".join(r.outcome for r in flown)
-        cv2.putText(
-            tile,
-            outcomes[:64],
-            (4, height - 7),
-            cv2.FONT_HERSHEY_SIMPLEX,
-            0.4,
-            (0, 0, 0),
-            1,
-            cv2.LINE_AA,
-        )
+        top = put_text(tile, name, 4, 5, colour=INK, thickness=1)
+        x = (width - view.width) // 2
+        tile[top : top + view.height, x : x + view.width] = img
+        top += max(map_h, view.height) + 4
+        for line in below:
+            left = 4
+            for text, colour in line:
+                put_text(tile, text, left, top, colour=_darker(colour))
+                left += text_size(text)[0] + 14
+            top += label_h
         cv2.rectangle(tile, (0, 0), (width - 1, height - 1), (200, 200, 200), 1)
         tiles.append(tile)
     columns = max(1, min(columns, len(tiles)))
     blank = np.full((height, width, 3), 255, dtype=np.uint8)
     tiles += [blank] * (-len(tiles) % columns)
-    rows = [np.hstack(tiles[i : i + columns]) for i in range(0, len(tiles), columns)]
-    return np.vstack(rows)
+    grid = np.vstack([np.hstack(tiles[i : i + columns]) for i in range(0, len(tiles), columns)])
+    flights = [r for flown in records for r in flown]
+    wins = sum(r.success for r in flights)
+    rate = f"{wins / len(flights):.0%}" if flights else "–"
+    title = f"{system or 'flights'} on {suite or 'the suite'}: success {rate}"
+    detail = (
+        f"{wins} of {len(flights)} flights succeeded ({', '.join(SUCCESSES)}); "
+        f"{len(worlds)} worlds x {len(seeds)} flight seeds. Per world: (successes/flights); "
+        "per seed: outcome, share of the way flown"
+    )
+    header = text_band(
+        [(title, TITLE_SCALE, 2, INK), (detail, LABEL_SCALE, 1, MUTED)], grid.shape[1]
+    )
+    items: list[LegendItem] = [
+        ("line", colour, f"path, {_seed_name(seed)}")
+        for seed, colour in zip(seeds, colours, strict=False)
+    ]
+    items += [("end", PATH_COLOURS[0], "end"), COLLISION_ITEM, START_ITEM, WALL_ITEM]
+    legend = footer(items, grid.shape[1], px_per_m=None)
+    return np.vstack([header, legend, grid])
+
+
+def _seed_name(seed: int | None) -> str:
+    return "seed ?" if seed is None else f"seed {seed}"
+
+
+def _darker(colour: tuple[int, int, int]) -> tuple[int, int, int]:
+    """A path colour dark enough for text on white."""
+    return tuple(int(c * 0.75) for c in colour)  # type: ignore[return-value]
+
+
+def _flowed(
+    items: Sequence[tuple[str, tuple[int, int, int]]], width: int
+) -> list[list[tuple[str, tuple[int, int, int]]]]:
+    """(text, colour) items left to right in lines at most `width` px wide."""
+    lines: list[list[tuple[str, tuple[int, int, int]]]] = []
+    used = width
+    for text, colour in items:
+        text = fit_text(text, width)
+        w = text_size(text)[0] + 14
+        if used + w > width + 14:
+            lines.append([])
+            used = 0
+        lines[-1].append((text, colour))
+        used += w
+    return lines
