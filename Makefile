@@ -5,7 +5,10 @@ TORCH ?= torch==2.13.0
 PIP := $(VENV)/bin/pip
 BIN := $(VENV)/bin
 
-.PHONY: install train paper test test-slow lint format bench clean
+# Where the apps write (conf/paths/default.yaml): $MULVPRL_ROOT/outputs, else ./outputs.
+OUTPUTS ?= $(or $(MULVPRL_ROOT),.)/outputs
+
+.PHONY: install train paper test test-slow lint format bench clean clean-outputs clean-checkpoints
 
 $(BIN)/activate:
 	$(PYTHON) -m venv $(VENV)
@@ -44,3 +47,14 @@ bench: install
 
 clean:
 	rm -rf $(VENV) outputs .pytest_cache .ruff_cache
+
+# Disk space (README, "Develop"): the simulator's datasets and the frame caches, which the next
+# run that needs them records or builds again; runs, evaluations and flights stay.
+clean-outputs:
+	rm -rf $(OUTPUTS)/datasets $(OUTPUTS)/cache
+
+# Every checkpoint of the runs but each stage's best.ckpt and last.ckpt (an older mulvprl's
+# best-NNN.ckpt, SLURM's hpc_ckpt_*.ckpt), listed as they go.
+clean-checkpoints:
+	test ! -d $(OUTPUTS)/runs || \
+	find $(OUTPUTS)/runs -name '*.ckpt' ! -name best.ckpt ! -name last.ckpt -print -delete

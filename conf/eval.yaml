@@ -12,16 +12,21 @@ defaults:
 ckpt: ???
 split: testing  # testing or validation
 # Default: <run dir>/eval/<stage>-<checkpoint name>/<split>/, where the run dir is the parent of
-# the checkpoint's stage folder (one folder per evaluated checkpoint).
-out_dir: ${eval_dir:${oc.select:ckpt,""},${split}}
+# the checkpoint's stage folder (one folder per evaluated checkpoint); for a checkpoint outside its
+# run dir, <paths.output_dir>/eval/<checkpoint>/<split>/. A failed evaluation leaves no folder.
+out_dir: ${eval_dir:${oc.select:ckpt,""},${split},${paths.output_dir}}
 device: auto  # auto: cuda when available, else cpu
 precision: null  # null: the run's trainer.precision (what its own test used)
 epsilons: [0.05, 0.1, 0.2]  # acc_ε = mean(|ŷ − y| < ε)
 pictures: true
 # true: also fit the collision head's temperature on the validation split (p_coll =
 # sigmoid(logit/T)) and write <ckpt stem>.calibration.json beside the checkpoint, where mulvprl-fly
-# calibration=auto finds it; metrics.json gets calibration/* (NLL, ECE, Brier before and after).
+# calibration=auto (not its default) finds it; metrics.json gets calibration/* (NLL, ECE, Brier
+# before and after).
 calibrate: false
+# T minimises the validation NLL, which can make the validation ECE worse: such a T is not written
+# (one line says so, with the ECE before and after; calibration_file: null) unless this is true.
+calibrate_force: false
 maps: [umap, tsne]  # 2-D maps of the representations; [] to skip (needs mulvprl[viz])
 max_points: 3000  # samples per map (a seeded subset)
 max_trajectories: 12  # panels of the steering-over-time picture

@@ -3,7 +3,8 @@
 #   mulvprl-fly ckpt=outputs/runs/mulvprl/sim/default/head/best.ckpt world=corridor1
 #   mulvprl-fly policy=expert world=corridor2 seed=1
 #   mulvprl-fly -m ckpt=A.ckpt,B.ckpt world=corridor1,corridor2 seed=0,1,2   # a Table-7 analogue
-#   mulvprl-fly ckpt=A.ckpt suite=heldout flight_seeds=[0,1]                 # the held-out suite
+#   mulvprl-fly ckpt=A.ckpt suite=heldout flight_seeds=[0,1]                 # development suite
+#   mulvprl-fly ckpt=A.ckpt suite=sealed decision='final: ...'   # the sealed one: a ledger line
 defaults:
   # Algorithm 2 as the authors' script flies it (SPEC §5; ControllerParams), the flight limits and
   # scoring (FlightLimits) and the camera (CameraOptions): the library's defaults, conf/schemas.py.
@@ -18,11 +19,17 @@ defaults:
 policy: model       # model (needs ckpt) | expert (upper bound) | straight (lower bound)
 ckpt: null          # a .ckpt written by mulvprl-train
 coll_ckpt: null     # collision policy for systems without a collision head (as the paper flew them)
-calibration: auto   # p_coll = sigmoid(logit/T): auto (T of <ckpt stem>.calibration.json beside the
-                    # checkpoint that sets the speed, if any) | none (T = 1) | PATH of such a file
+calibration: none   # p_coll = sigmoid(logit/T): none (T = 1, the head as trained) | auto (T of
+                    # <ckpt stem>.calibration.json beside the checkpoint that sets the speed, if
+                    # any) | PATH of such a file; not none: its own run folder (calibration=...)
 world: corridor1    # corridor1 | corridor2 | deadend | office
 seed: 0             # sensor and process noise; same seed -> same flight
-suite: null         # heldout | heldout_small: every world of the suite (world= and seed= unused)
+suite: null         # every world of the suite (world= and seed= unused): heldout (the development
+                    # suite, alias development) | heldout_small (5 of its worlds) | sealed (the
+                    # sealed test suite: once per final decision, needs decision=)
+decision: null      # suite=sealed: what this flight is for (e.g. 'final: MulVPRL vs DroNet'),
+                    # recorded with the flight in `ledger`; refused with any other suite or world
+ledger: ${paths.root_dir}/results/ledger.jsonl  # suite=sealed: the file its line is appended to
 flight_seeds: [0]   # suite: each world flown once per seed (the noise, as seed= for one flight)
 streams: null       # suite: flights stepped together by the policy (null: all of them)
 noise: true         # the recorder's camera noise and the dynamics' process noise
@@ -61,6 +68,8 @@ hydra:
           - coll_ckpt
           - world
           - suite
+          - decision
+          - ledger
           - video
           - threads
           - streams

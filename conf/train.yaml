@@ -23,8 +23,10 @@ defaults:
 # hydra.searchpath): it names the run directory, metrics.json's "system" and the loggers' runs.
 system: ${system_name:${hydra:runtime.choices.experiment}}
 seed: 0
-# Rerunning the same command continues an unfinished run and leaves a finished one alone;
-# resume=false discards the run directory's checkpoints and trains from scratch.
+# Rerunning the same command continues an unfinished run and leaves a finished one alone (sending
+# its CSV history to a configured logger that has not logged it, e.g. logger=wandb after a CSV run);
+# resume=false trains from scratch, the old run set aside until the new one finished (put back if
+# it fails; docs/cluster.md).
 resume: true
 # Print the results table at the end.
 report: true
@@ -56,10 +58,14 @@ dagger:
 # After the final stage's test, fit the collision head's temperature (p_coll = sigmoid(logit/T)) on
 # the validation split's collision frames with the final best checkpoint and write
 # <final stage>/best.calibration.json beside it (T; NLL, ECE, Brier before and after, on validation
-# and on the held-out test split), where mulvprl-fly calibration=auto finds it; metrics.json gets
-# calibration/*. A system without a collision head skips it. An existing checkpoint:
-# mulvprl-eval ckpt=... calibrate=true.
+# and on the held-out test split), where mulvprl-fly calibration=auto (not its default) finds it;
+# metrics.json gets calibration/*. A system without a collision head skips it. An existing
+# checkpoint: mulvprl-eval ckpt=... calibrate=true.
 calibrate_coll: false
+# T minimises the validation NLL, which can make the validation ECE worse: such a T is not written
+# (one line says so, with the ECE before and after; metrics.json still gets calibration/*, and
+# calibration_file: null) unless calibrate_force=true.
+calibrate_force: false
 # Host memory on CPU (memory.budget_gb, memory.checkpointing; MemoryOptions): encoders recompute
 # their activations where a training step would exceed the budget, and a step that still does not
 # fit stops with a one-line error before training.

@@ -12,7 +12,7 @@ import torch
 from lightning.fabric.utilities.apply_func import move_data_to_device
 from torch.utils.data import DataLoader, DistributedSampler
 
-from mulvprl.errors import DatasetError, MulvprlError
+from mulvprl.errors import DatasetError, MulvprlError, integer
 from mulvprl.sim.options import RecorderOptions, recorded_options
 from mulvprl.sim.replay import recorded_distance_ahead, split_worlds
 from mulvprl.tasks import COLL, SPLITS, STEER, TESTING, TRAINING, VALIDATION
@@ -72,12 +72,16 @@ class NavigationDataModule(L.LightningDataModule):
         self.root, self.name = Path(root), name
         self.preprocess = Preprocess(width, height, crop)
         self.history, self.step, self.future, self.start = history, step, future, start
-        self.batch_size = batch_size
-        self.eval_batch_size = eval_batch_size or batch_size
-        self.num_workers = num_workers
+        self.batch_size = integer(batch_size, "data.batch_size", 1)
+        self.eval_batch_size = (
+            self.batch_size
+            if eval_batch_size is None
+            else integer(eval_batch_size, "data.eval_batch_size", 1)
+        )
+        self.num_workers = integer(num_workers, "data.num_workers", 0)
         self.steer_fraction = steer_fraction
         self.mirror_train = mirror_train
-        self.seed = seed
+        self.seed = integer(seed, "data.seed", 0)
         self.cache_dir = Path(cache_dir) if cache_dir else Path.home() / ".cache" / "mulvprl"
         self.simulate = dict(simulate) if simulate is not None else None
         self.recorder_options = (

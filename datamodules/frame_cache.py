@@ -134,6 +134,7 @@ def _build(
 ) -> None:
     """Write into a private temporary folder and rename it, so a killed build is never reused."""
     tmp = folder.parent / f".tmp-{folder.name}-{os.getpid()}-{uuid.uuid4().hex[:8]}"
+    new = _missing_folders(tmp.parent)
     tmp.mkdir(parents=True)
     log.info("building frame cache %s (%d frames)", folder, len(sources))
     try:
@@ -170,4 +171,19 @@ def _build(
             shutil.rmtree(tmp)  # another process finished the same cache first
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
+        # a failed first build (a corrupt frame) leaves no empty cache folder either
+        for created in new:
+            try:
+                created.rmdir()
+            except OSError:  # another build wrote into it meanwhile
+                break
         raise
+
+
+def _missing_folders(folder: Path) -> list[Path]:
+    """`folder` and its parents that do not exist yet, the deepest first."""
+    missing = []
+    while not folder.exists() and folder != folder.parent:
+        missing.append(folder)
+        folder = folder.parent
+    return missing

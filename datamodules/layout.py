@@ -101,7 +101,22 @@ def _column0(path: Path, delimiter: str | None, skip_header: bool) -> tuple[np.n
         raise DatasetError(
             f"{path}: line {rows[i][0]} column 0 is {first[i]!r} (expected a finite number)"
         )
+    _warn_of_text_columns(path, rows, delimiter)
     return values.astype(np.float32), [n for n, _ in rows]
+
+
+def _warn_of_text_columns(path: Path, rows: list[tuple[int, str]], delimiter: str | None) -> None:
+    """One warning per file whose columns after the label hold text: DroNet's files may carry
+    more numeric columns, which are not read; text there hints at a file of another format."""
+    for n, line in rows:
+        for column, value in enumerate(line.split(delimiter)[1:], 1):
+            if value.strip() and not _is_number(value):
+                warnings.warn(
+                    f"{path}: line {n} column {column} is {value.strip()!r}, not a number (only "
+                    "column 0, the label, is read; check that this is the label file)",
+                    stacklevel=4,
+                )
+                return
 
 
 def _expected(text: str, delimiter: str | None) -> str:

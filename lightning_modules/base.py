@@ -51,7 +51,11 @@ class StageModule(pl.LightningModule):
         parts = self.training_loss(batch)
         if parts is None:  # Lightning skips the step
             return None
-        self.log_dict({f"train/{k}": v for k, v in parts.items()}, batch_size=len(batch["task"]))
+        batch_size = len(batch["task"])
+        # The loss on the progress bar (each step's), its parts and weights in the loggers only.
+        self.log("train/loss", parts["loss"], batch_size=batch_size, prog_bar=True)
+        others = {f"train/{k}": v for k, v in parts.items() if k != "loss"}
+        self.log_dict(others, batch_size=batch_size)
         return parts["loss"]
 
     def configure_optimizers(self) -> dict:

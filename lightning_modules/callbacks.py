@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import os
 import random
-import shutil
 from pathlib import Path
 from typing import Any
 
@@ -15,7 +14,7 @@ import torch
 from lightning.pytorch.callbacks import ModelCheckpoint
 from lightning.pytorch.plugins.io import TorchCheckpointIO
 
-from mulvprl.errors import CheckpointError
+from mulvprl.errors import CheckpointError, MulvprlError
 
 
 def numpy_state_to_tensors(state: tuple) -> tuple:
@@ -87,35 +86,26 @@ class AtomicCheckpointIO(TorchCheckpointIO):
 
 
 class BestCheckpoint(ModelCheckpoint):
-    """The best checkpoint so far, also as `<stage>/best.ckpt`: a name that commands and docs can
-    give before the run ends, beside Lightning's epoch-numbered file (`best-003.ckpt`).
+    """The best checkpoint so far as `<stage>/best.ckpt`, one file under a name that commands and
+    docs can give before the run ends: each new best replaces it in one rename
+    (AtomicCheckpointIO), so a reader never sees half a file.
 
-    `best.ckpt` is a hard link to that file (a copy where the filesystem has none), swapped in by
-    a rename, so a reader never sees half a file; it is re-synced after every top-k save, which
-    also repairs it after a crash between the two writes.
+    A stage of an older mulvprl also has the epoch-numbered file it was a hard link to
+    (`best-003.ckpt`); resumed, such a stage removes that file at its next best.
     """
 
     STABLE_NAME = "best.ckpt"
 
-    def _save_topk_checkpoint(
-        self, trainer: pl.Trainer, monitor_candidates: dict[str, torch.Tensor]
-    ) -> None:
-        super()._save_topk_checkpoint(trainer, monitor_candidates)
-        if trainer.is_global_zero and self.best_model_path and self.dirpath:
-            link_atomic(Path(self.best_model_path), Path(self.dirpath) / self.STABLE_NAME)
-
-
-def link_atomic(source: Path, target: Path) -> None:
-    """Make `target` the same file as `source`, replacing any previous `target` in one rename."""
-    if target.exists() and os.path.samefile(source, target):
-        return
-    tmp = target.with_name(f".{target.name}.tmp")
-    tmp.unlink(missing_ok=True)
-    try:
-        os.link(source, tmp)
-    except OSError:  # no hard links here (some network and FUSE filesystems)
-        shutil.copyfile(source, tmp)
-    os.replace(tmp, target)
+    def __init__(self, **kwargs: Any) -> None:
+        # Always the one name: no epoch or metric in it, no `best-v1.ckpt` beside an older one.
+        top_k = kwargs.get("save_top_k", 1)
+        if top_k not in (0, 1):
+            raise MulvprlError(
+                f"callbacks.best_checkpoint.save_top_k={top_k}: expected 1 (best.ckpt is one "
+                "file) or 0 (none: the stage's last.ckpt is its best)"
+            )
+        kwargs.update(filename=Path(self.STABLE_NAME).stem, enable_version_counter=False)
+        super().__init__(**kwargs)
 
 
 class LastCheckpoint(ModelCheckpoint):

@@ -1,13 +1,13 @@
-# Completed per stage by the app (dirpath, monitor). The best checkpoint is the one tested; it is
-# also <stage>/best.ckpt (the same file), the name to give mulvprl-eval, -fly and -export.
+# Completed per stage by the app (dirpath, monitor). <stage>/best.ckpt: the best checkpoint by the
+# stage's monitor, the one tested and the name to give mulvprl-eval, -fly and -export; one file,
+# replaced at each new best (save_top_k: 1; the quickstart's: 11 MB for contrastive, 3.4 MB for head).
 best_checkpoint:
   _target_: mulvprl.lightning_modules.BestCheckpoint
   _partial_: true
-  filename: "best-{epoch:03d}"
   save_top_k: 1
   save_last: false
-  auto_insert_metric_name: false
-# last.ckpt every N training steps and every epoch, so a crash loses at most N steps.
+# <stage>/last.ckpt every N training steps and every epoch, so a crash loses at most N steps; what a
+# rerun resumes from. As large as best.ckpt: both hold the weights and the optimiser's state.
 last_checkpoint:
   _target_: mulvprl.lightning_modules.LastCheckpoint
   _partial_: true

@@ -1,6 +1,8 @@
 # @package _global_
 # A real multi-epoch run (every stage) on small, low-resolution simulator data: about a minute on
-# a laptop CPU. Good for checking that a change still learns.
+# a laptop CPU for MulVPRL; DeepExplorer's ResNet18 + LSTM over 10 frames takes about 4 min on 2
+# cores. Good for checking that a change still learns: each stage's last line says whether it beat
+# the trivial references (the training mean, the majority class).
 defaults:
   - override /data: sim
 trainer:

@@ -47,3 +47,8 @@ job_logging:
   formatters:
     simple:
       format: "[%(asctime)s][%(name)s][%(levelname)s] %(message)s"
+  loggers: &quiet
+    # Optuna's SQLite storage (hparams_search=) logs each step of its schema migration at INFO.
+    alembic: {level: WARNING}
+hydra_logging:
+  loggers: *quiet

@@ -16,6 +16,7 @@ log_every_n_steps: 10
 deterministic: false
 benchmark: null
 gradient_clip_val: null
-enable_model_summary: true
+# true: each stage's model summary (layers, parameters) in the log, console and train.log.
+enable_model_summary: false
 # The training batch sampler shards batches across processes itself (see SeededBatchSampler).
 use_distributed_sampler: false

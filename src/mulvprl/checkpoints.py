@@ -78,14 +78,17 @@ def coll_calibration(calibration: str | None, ckpt: str | Path) -> dict[str, Any
     `none` (or None): T = 1, the head as trained. `auto`: the calibration file beside the
     checkpoint (`<stage>/best.calibration.json` for best.ckpt) when there is one of these
     weights; one fitted for other weights (the stage trained again) is ignored, with a warning.
-    Any other value is the path of a calibration file, which must be of these weights.
+    Any other value is the path of a calibration file, which must be of these weights. One line
+    of the log says which T the flight uses.
     """
     if calibration in (None, "none"):
+        log.info("p_coll as trained, T = 1 (calibration=none)")
         return {"mode": "none", "file": None, "temperature": 1.0, "applied": False}
     if calibration == "auto":
         path = calibration_path(ckpt)
         info: dict[str, Any] = {"mode": "auto", "file": str(path), "temperature": 1.0}
         if not path.is_file():
+            log.info("p_coll as trained, T = 1 (calibration=auto: no %s beside it)", path.name)
             return {**info, "file": None, "applied": False, "note": "no calibration file"}
         try:
             record = read_calibration(path, ckpt)
@@ -97,7 +100,7 @@ def coll_calibration(calibration: str | None, ckpt: str | Path) -> dict[str, Any
         record = read_calibration(path, ckpt)
         info = {"mode": "file", "file": str(path)}
     temperature = float(record["temperature"])
-    log.info("p_coll calibrated with T = %.4g from %s", temperature, path)
+    log.info("p_coll = sigmoid(logit / T), T = %.4g from %s", temperature, path)
     return {**info, "temperature": temperature, "applied": True}
 
 

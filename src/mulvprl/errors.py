@@ -1,8 +1,7 @@
 """User-facing errors: each carries one line that names the file or key and what was expected."""
 
-import sys
-from collections.abc import Iterator
-from contextlib import contextmanager
+import numbers
+from typing import Any
 
 
 class MulvprlError(Exception):
@@ -17,29 +16,9 @@ class CheckpointError(MulvprlError):
     """A checkpoint is missing, truncated, or belongs to another system or input size."""
 
 
-def find_user_error(error: BaseException) -> "MulvprlError | None":
-    """The MulvprlError behind `error`, also when a library (Hydra's instantiate) wrapped it; an
-    OSError on a named file (unwritable, full, not a folder) is the user's too."""
-    seen: set[int] = set()
-    current: BaseException | None = error
-    while current is not None and id(current) not in seen:
-        if isinstance(current, MulvprlError):
-            return current
-        if isinstance(current, OSError) and current.filename is not None:
-            return MulvprlError(f"{current.filename}: {current.strerror or current}")
-        seen.add(id(current))
-        current = current.__cause__ or current.__context__
-    return None
-
-
-@contextmanager
-def exit_on_user_error() -> Iterator[None]:
-    """In the apps: print a user error as its one line and exit with status 1; re-raise bugs."""
-    try:
-        yield
-    except Exception as error:
-        user_error = find_user_error(error)
-        if user_error is None:
-            raise
-        print(f"error: {user_error}", file=sys.stderr)
-        sys.exit(1)
+def integer(value: Any, key: str, low: int) -> int:
+    """`value` when it is an integer >= `low` (a bool or 2.5 is none), else a MulvprlError naming
+    `key`: for the config values that the library takes."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < low:
+        raise MulvprlError(f"{key}={value!r}: expected an integer >= {low}")
+    return int(value)

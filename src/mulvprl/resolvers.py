@@ -6,15 +6,16 @@ from __future__ import annotations
 
 import hashlib
 import re
-import tempfile
 from pathlib import Path
 from typing import Any
 
+import torch
 from omegaconf import OmegaConf
 
 from mulvprl.datamodules import data_preprocess, simulator_options
 from mulvprl.errors import MulvprlError
 from mulvprl.precision import auto_precision
+from mulvprl.sim.suite import ALIASES as SUITE_ALIASES
 
 
 def system_name(experiment: str | None) -> str:
@@ -71,22 +72,38 @@ def fly_label(policy: str, ckpt: str | None, coll_ckpt: str | None = None) -> st
 
 
 def fly_where(suite: str | None, world: str) -> str:
-    """The folder of a flight below its policy's: the world, or `suite=NAME` for a suite run."""
-    return f"suite={suite}" if suite else str(world)
+    """The folder of a flight below its policy's: the world, or `suite=NAME` for a suite run (an
+    alias's suite: `development` flies into `suite=heldout`)."""
+    return f"suite={SUITE_ALIASES.get(suite, suite)}" if suite else str(world)
 
 
-def eval_dir(ckpt: str, split: str) -> str:
-    """`<run dir>/eval/<stage>-<checkpoint name>/<split>` for `<run dir>/<stage>/<name>.ckpt`:
-    each checkpoint of a run keeps its own evaluation.
+def eval_dir(ckpt: str, split: str, output_dir: str) -> str:
+    """`<run dir>/eval/<stage>-<checkpoint name>/<split>` for a checkpoint that mulvprl-train wrote
+    into `<run dir>/<stage>/`: each checkpoint of a run keeps its own evaluation.
 
-    For a path that is not a file Hydra still needs a folder before the app can report the bad
-    path, so it gets a scratch one instead of creating folders beside a mistyped path.
+    Any other path (a checkpoint copied elsewhere, a mistyped path, a file that is no mulvprl
+    checkpoint) gets `<output_dir>/eval/<its name and hash>/<split>`, so that nothing is created
+    beside files that are no run's; the app then names what is wrong with it.
     """
-    path = Path(ckpt)
+    if not ckpt:  # the app then says that ckpt= is missing
+        return str(Path(output_dir) / "eval" / split)
+    path = Path(ckpt).resolve()
+    if _trained_stage(path) == path.parent.name:
+        return str(path.parent.parent / "eval" / f"{path.parent.name}-{path.stem}" / split)
+    name = re.sub(r"[^A-Za-z0-9._=+-]+", "_", path.stem).strip("_") or "checkpoint"
+    digest = hashlib.sha1(str(path).encode()).hexdigest()[:8]
+    return str(Path(output_dir) / "eval" / f"{name}-{digest}" / split)
+
+
+def _trained_stage(path: Path) -> str | None:
+    """The stage a mulvprl-train checkpoint was written by; None for anything else."""
     if not path.is_file():
-        return str(Path(tempfile.gettempdir()) / "mulvprl-eval" / split)
-    path = path.resolve()
-    return str(path.parent.parent / "eval" / f"{path.parent.name}-{path.stem}" / split)
+        return None
+    try:  # mmap: the weights are not read
+        checkpoint = torch.load(path, map_location="cpu", weights_only=True, mmap=True)
+        return str(checkpoint["mulvprl"]["stage"])
+    except Exception:  # not a torch file, or not one of mulvprl-train
+        return None
 
 
 def register_resolvers() -> None:

@@ -23,6 +23,8 @@ log = logging.getLogger(__name__)
 METRICS_FILE = "metrics.json"
 STAGE_DONE_FILE = "done.json"
 LOCK_FILE = ".lock"
+# `<run dir>/.previous-<time>/`: the run that a `resume=false` run replaces, until that one ends
+PREVIOUS_PREFIX = ".previous-"
 
 
 class RunLockedError(MulvprlError):
@@ -64,6 +66,13 @@ def read_json(path: Path) -> dict[str, Any] | None:
 def checkpoint_step(path: Path) -> int:
     """The global step a checkpoint was taken at (where its resumed run logs from)."""
     return int(torch.load(path, map_location="cpu", weights_only=True, mmap=True)["global_step"])
+
+
+def checkpoint_config(path: Path) -> dict[str, Any] | None:
+    """The resolved run config a checkpoint was trained with (what its loggers got as
+    hyperparameters); None for a checkpoint without one."""
+    info = torch.load(path, map_location="cpu", weights_only=True, mmap=True).get("mulvprl")
+    return info["config"] if isinstance(info, dict) else None
 
 
 @contextlib.contextmanager
@@ -128,3 +137,52 @@ def discard_failed_start(run_dir: Path, output_dir: Path, own: Iterable[str]) ->
         if folder == output_dir or output_dir not in folder.parents:
             break
     return True
+
+
+@contextlib.contextmanager
+def replacing_run(run_dir: Path, own: Iterable[str], enabled: bool = True) -> Iterator[None]:
+    """Train a run again in place (`resume=false`) without risking the one already there.
+
+    The `own` entries of `run_dir` (its stage folders, metrics.json) are moved into
+    `<run dir>/.previous-<time>/` first, so the new run writes the same paths the old one did;
+    once the body returns they are deleted, and if it raises (KeyboardInterrupt included) what
+    the new run wrote there is removed and the old entries are moved back. A folder left by a
+    killed process is named in a warning, never deleted. `enabled` false only does that warning.
+    """
+    for stale in sorted(run_dir.glob(PREVIOUS_PREFIX + "*")):
+        log.warning(
+            f"{stale}: an earlier run set aside by a resume=false run that did not end; move its "
+            f"contents back into {run_dir} to restore it, or delete it"
+        )
+    present = [name for name in own if (run_dir / name).exists() or (run_dir / name).is_symlink()]
+    if not enabled or not present:
+        yield
+        return
+    stamp = PREVIOUS_PREFIX + time.strftime("%Y%m%d-%H%M%S")
+    aside = next(
+        run_dir / name
+        for name in (stamp, *(f"{stamp}-{n}" for n in range(1, 100)))
+        if not (run_dir / name).exists()
+    )
+    aside.mkdir()
+    for name in present:
+        os.replace(run_dir / name, aside / name)
+    log.info(f"Set the earlier run aside in {aside}: deleted when this run ends, else put back")
+    try:
+        yield
+    except BaseException:
+        for name in own:
+            _remove(run_dir / name)
+        for name in present:
+            os.replace(aside / name, run_dir / name)
+        aside.rmdir()
+        log.info(f"Put the earlier run back into {run_dir}: the new run failed")
+        raise
+    shutil.rmtree(aside, ignore_errors=True)
+
+
+def _remove(path: Path) -> None:
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path)
+    else:
+        path.unlink(missing_ok=True)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import os
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -84,3 +85,55 @@ def test_misspelt_config_key_is_named(tiny_sim_root: Path, tmp_path: Path) -> No
     result = run_cli(tmp_path, tiny_sim_root, "trainer.max_epoch=3")
     assert result.returncode != 0
     assert "trainer.max_epoch" in result.stderr
+
+
+@pytest.mark.parametrize(
+    ("args", "expected"),
+    [
+        # Hydra's hint would be "use +trainer.max_epoch=3", and that reaches the Trainer.
+        (
+            ["trainer.max_epoch=3"],
+            "trainer.max_epoch: not an argument of Trainer (did you mean trainer.max_epochs?)",
+        ),
+        (
+            ["+trainer.max_epoch=3"],
+            "trainer.max_epoch: not an argument of Trainer (did you mean trainer.max_epochs?)",
+        ),
+        (["seed=abc"], "seed='abc': expected an integer >= 0"),
+        (["data.batch_size=abc"], "data.batch_size='abc': expected an integer >= 1"),
+        (["data.batch_size=2.5"], "data.batch_size=2.5: expected an integer >= 1"),
+        # not "backbone checkpoint not found": no epoch was trained, so stage I has no checkpoint
+        (
+            ["trainer.max_epochs=0"],
+            "trainer.max_epochs=0: stage contrastive would train no epoch and leave no checkpoint "
+            "(expected >= 1, or -1 with trainer.max_steps >= 1)",
+        ),
+    ],
+)
+def test_config_mistakes_are_one_line_naming_the_key(
+    tiny_sim_root: Path, tmp_path: Path, args: list[str], expected: str
+) -> None:
+    result = run_cli(tmp_path, tiny_sim_root, "debug=smoke", *args)
+    assert result.returncode == 1
+    assert "Traceback" not in result.stderr
+    assert result.stderr.strip().splitlines()[-1] == f"error: {expected}"
+    assert not (tmp_path / "outputs" / "runs").exists()  # and no run folder left behind
+
+
+def test_a_missing_data_root_is_one_line(tmp_path: Path) -> None:
+    command = [
+        sys.executable,
+        "-m",
+        "mulvprl.apps.train",
+        f"paths.output_dir={tmp_path / 'outputs'}",
+        "data=hdin",
+        "trainer.accelerator=cpu",
+        "debug=smoke",
+    ]
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    result = subprocess.run(command, capture_output=True, text=True, env=env, timeout=600)
+    assert result.returncode == 1
+    assert "Traceback" not in result.stderr
+    last = result.stderr.strip().splitlines()[-1]
+    assert last == "error: data.root: no value given (expected data.root=... on the command line)"
+    assert not (tmp_path / "outputs" / "runs").exists()

@@ -112,3 +112,42 @@ def test_the_recorder_options_are_the_data_configs() -> None:
     other = compose_config("data.root=/nowhere", "dagger.seed=3")
     assert recorder_options(other.data, "dagger", None, other.dagger.seed).seed == 3
     assert recorder_options(other.data, "flight_validation", None, None).seed == 0
+
+
+def test_dagger_flies_the_collision_head_as_trained(tmp_path: Path, monkeypatch) -> None:
+    # As mulvprl-fly's default flies it: a calibration file beside the checkpoint changes nothing.
+    asked: dict = {}
+
+    class Loaded(Exception):
+        pass
+
+    def load_policy(ckpt, **kwargs):
+        asked.update(kwargs)
+        raise Loaded
+
+    monkeypatch.setattr(dagger, "load_policy", load_policy)
+    options = dagger.DaggerOptions(rounds=2)
+    with pytest.raises(Loaded):
+        dagger.dagger_data(options, 2, tmp_path / "out", tmp_path, "x.ckpt", [], None, (64, 48), 0)
+    assert asked["calibration"] == "none"
+
+
+def test_a_failed_resume_false_start_keeps_the_finished_dagger_run(
+    compose_train, tmp_path: Path
+) -> None:
+    run_dir = tmp_path / "run"
+    options = (*DAGGER, "dagger.retrain=final", "dagger.worlds=1")
+    training.train_run(compose_train(*options), run_dir)
+
+    def files() -> dict[str, bytes]:
+        return {
+            str(p.relative_to(run_dir)): p.read_bytes() for p in run_dir.rglob("*") if p.is_file()
+        }
+
+    before = files()
+    assert "round1/head/best.ckpt" in before and "metrics.json" in before
+    (tmp_path / "empty").mkdir()
+    failing = compose_train(*options, "resume=false", f"data.root={tmp_path / 'empty'}")
+    with pytest.raises(MulvprlError):
+        training.train_run(failing, run_dir)
+    assert files() == before

@@ -13,7 +13,8 @@ from shared import compose_config
 
 import mulvprl.conf
 from mulvprl import training
-from mulvprl.errors import CheckpointError, find_user_error
+from mulvprl.apps.user_errors import find_user_error
+from mulvprl.errors import CheckpointError
 from mulvprl.resolvers import run_slug
 
 EXPERIMENT_DIR = Path(mulvprl.conf.__file__).parent / "experiment"

@@ -49,7 +49,7 @@ def test_trained_policy_flies_and_writes_its_files(tiny_ckpt: Path, tmp_path: Pa
     controller = flight["controller"]
     assert controller["stop_threshold"] is None and controller["dt_s"] == 0.1
     assert controller["alpha"] == 0.2 and controller["alpha_step"] == pytest.approx(0.1055728)
-    # calibration=auto and no calibration file beside the checkpoint: the head as trained
+    # calibration=none (the default): the head as trained
     assert flight["calibration"]["applied"] is False
     assert flight["calibration"]["temperature"] == 1.0
     assert flight["outcome"] in ("timeout", "collision", "trapped")
@@ -128,7 +128,7 @@ def test_video_app_writes_under_outputs_not_beside_the_footage(
     monkeypatch.setenv("MULVPRL_ROOT", str(tmp_path / "root"))
     main([str(tiny_ckpt), str(footage)])
     assert [p.name for p in footage.parent.iterdir()] == ["images"]
-    (out,) = (tmp_path / "root" / "outputs" / "videos").glob("*/images")
+    (out,) = (tmp_path / "root" / "outputs" / "videos").glob("*/dataset_images-*")
     assert out.parent.name == fly_label("model", str(tiny_ckpt))
     assert len((out / "predictions.csv").read_text().splitlines()) == 1 + 5
 

@@ -1,10 +1,17 @@
 """mulvprl-fly suite=...: every world of a suite in lockstep, its files and scores, what
 mulvprl-compare makes of suite runs (grouped by system over training seeds, never mixing suites
-or flight seeds) and the paired McNemar test of two of them."""
+or flight seeds), the paired McNemar test of two of them, the development alias, and the sealed
+suite's decision= and ledger line."""
 
 from __future__ import annotations
 
+import hashlib
 import json
+import os
+import re
+import subprocess
+import sys
+from datetime import datetime
 from pathlib import Path
 
 import pytest
@@ -17,10 +24,12 @@ from mulvprl.apps.fly import run_flight, run_suite
 from mulvprl.compare import build_comparison, find_runs
 from mulvprl.control.runs import SUITE_METRICS
 from mulvprl.errors import MulvprlError
+from mulvprl.ledger import HEADLINE, read_ledger
 from mulvprl.sim import flight_suite
 
 QUICK = ("camera.width=32", "camera.height=24", "controller.v_max=0.5")
 SHORT = ("limits.exploration_time_s=20",)
+TINY = ("limits.max_time_s=0.5", "limits.exploration_time_s=0.5")  # a few frames per flight
 
 
 def fly_config(*overrides: str) -> DictConfig:
@@ -143,3 +152,77 @@ def test_suite_user_errors(tmp_path: Path) -> None:
     with pytest.raises(MulvprlError, match="ckpt: required"):
         run_suite(fly_config("suite=heldout_small"), tmp_path)
     assert not (tmp_path / "metrics.json").exists()
+
+
+def test_development_flies_the_heldout_suite_and_is_recorded_as_it(tmp_path: Path) -> None:
+    cfg = fly_config("policy=straight", "suite=development", *QUICK, *TINY)
+    metrics = run_suite(cfg, tmp_path)
+    manifest = json.loads((tmp_path / "manifest.json").read_text())
+    assert manifest["suite"] == metrics["suite/name"] == "heldout"
+    assert metrics["data"] == "heldout@92cfa287/seeds=0" and metrics["suite/flights"] == 28
+    assert not (tmp_path / "results").exists()  # no ledger line for the development suite
+
+
+def test_the_sealed_suite_flies_only_for_a_decision(tmp_path: Path) -> None:
+    ledger = tmp_path / "results" / "ledger.jsonl"
+    run = tmp_path / "run"
+    for decision in ((), ("decision=' '",)):
+        cfg = fly_config("policy=straight", "suite=sealed", *decision, f"ledger={ledger}")
+        with pytest.raises(MulvprlError, match=r"^decision: required with suite=sealed"):
+            run_suite(cfg, run)
+    for cfg, fly in (
+        (fly_config("policy=straight", "suite=heldout_small", "decision=x"), run_suite),
+        (fly_config("policy=straight", "world=corridor1", "decision=x"), run_flight),
+    ):
+        with pytest.raises(MulvprlError, match=r"^decision: only with suite=sealed"):
+            fly(cfg, run)
+    assert not ledger.exists() and not run.exists()  # refused before anything was flown
+    assert fly_config().ledger == str(Path(fly_config().paths.root_dir) / "results/ledger.jsonl")
+
+
+def test_the_command_line_refuses_the_sealed_suite_without_a_decision(tmp_path: Path) -> None:
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "MULVPRL_ROOT": str(tmp_path)}
+    command = [sys.executable, "-m", "mulvprl.apps.fly", "policy=straight", "suite=sealed"]
+    result = subprocess.run(
+        command, capture_output=True, text=True, env=env, cwd=tmp_path, timeout=300
+    )
+    assert result.returncode == 1, result.stderr[-2000:]
+    assert "Traceback" not in result.stderr
+    last = result.stderr.strip().splitlines()[-1]
+    assert last.startswith("error: decision: required with suite=sealed"), last
+    assert not (tmp_path / "results").exists() and not list(tmp_path.rglob("metrics.json"))
+
+
+def test_each_flight_of_the_sealed_suite_is_a_line_of_the_ledger(
+    tiny_ckpts: list[Path], tmp_path: Path
+) -> None:
+    ledger = tmp_path / "results" / "ledger.jsonl"  # never the committed one
+    decision = "decision='test: the ledger line'"
+    cfg = fly_config("policy=straight", "suite=sealed", decision, f"ledger={ledger}", *QUICK, *TINY)
+    metrics = run_suite(cfg, tmp_path / "straight")
+    manifest = json.loads((tmp_path / "straight" / "manifest.json").read_text())
+    (line,) = read_ledger(ledger)
+    assert line["decision"] == manifest["decision"] == "test: the ledger line"
+    assert line["suite"] == manifest["suite"] == "sealed"
+    assert line["suite_hash"] == manifest["hash"] == metrics["suite/hash"]
+    assert line["flight_seeds"] == [0] and metrics["suite/flights"] == 60
+    assert line["scores"] == {key: metrics[key] for key in HEADLINE}
+    assert line["policy"] == line["system"] == "straight" and line["training_seed"] is None
+    assert line["ckpt"] is line["ckpt_sha256"] is line["coll_ckpt_sha256"] is None
+    assert re.fullmatch(r"[0-9a-f]{40}|unknown", line["commit"]) and line["dirty"] in (
+        True,
+        False,
+        None,
+    )
+    assert datetime.strptime(line["date"], "%Y-%m-%dT%H:%M:%SZ")
+    assert line["cpu"] and line["threads"] == 1 and line["run_dir"] == str(tmp_path / "straight")
+    assert line["limits"]["max_time_s"] == 0.5 and line["camera"] == [32, 24]
+    assert line["controller"]["v_max"] == 0.5 and line["noise"] is True
+    # a checkpoint's flight: its sha256, appended below the first line
+    cfg = fly_config(f"ckpt={tiny_ckpts[0]}", "suite=sealed", decision, f"ledger={ledger}", *TINY)
+    run_suite(cfg, tmp_path / "model")
+    first, second = read_ledger(ledger)
+    assert first == line
+    assert second["ckpt_sha256"] == hashlib.sha256(tiny_ckpts[0].read_bytes()).hexdigest()
+    assert second["system"] == "mulvprl" and second["training_seed"] == 0
+    assert second["ckpt"] == str(tiny_ckpts[0]) and second["coll_ckpt_sha256"] is None

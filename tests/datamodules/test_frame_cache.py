@@ -104,3 +104,4 @@ def test_truncated_jpeg_stops_the_build_naming_it(tmp_path: Path) -> None:
     with pytest.raises(DatasetError, match=rf"{jpg.name}: truncated JPEG"):
         _open(tmp_path, tmp_path / "cache")
     assert _finished(tmp_path / "cache") == []
+    assert not (tmp_path / "cache").exists()  # the first build failed: no empty cache folder

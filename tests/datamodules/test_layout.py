@@ -1,4 +1,5 @@
 import shutil
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -109,3 +110,20 @@ def test_frame_name_without_integer(tmp_path: Path) -> None:
     shutil.move(paths[1], folder / "images" / "last.png")
     with pytest.raises(DatasetError, match=r"last.png: frame name holds no integer"):
         read_split(tmp_path, "training")
+
+
+def test_text_after_the_label_warns_once_naming_the_file(tmp_path: Path) -> None:
+    """SPEC reads column 0; DroNet's files carry more (numeric) columns, which pass silently."""
+    folder = tmp_path / "training" / "steer1"
+    write_experiment(folder, [0.0, 0.1, 0.2], "steer", 0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        read_split(tmp_path, "training")  # "y,0.0,1.0" rows: no warning
+    (folder / "sync_steering.txt").write_text("# h\n0.12,abc\n0.1,0\n0.2,xyz\n")
+    with pytest.warns(UserWarning) as caught:
+        (trajectory,) = read_split(tmp_path, "training")
+    assert [str(w.message) for w in caught] == [
+        f"{folder / 'sync_steering.txt'}: line 2 column 1 is 'abc', not a number (only column 0, "
+        "the label, is read; check that this is the label file)"
+    ]
+    np.testing.assert_allclose(trajectory.labels, [0.12, 0.1, 0.2], rtol=1e-6)

@@ -1,5 +1,6 @@
 """Temperature scaling of p_coll: the fit, ECE, and the file that training and mulvprl-eval write
-beside a checkpoint and mulvprl-fly reads (calibration=auto)."""
+beside a checkpoint (unless it makes the ECE worse) and mulvprl-fly reads when asked
+(calibration=auto; its default flies the head as trained)."""
 
 from __future__ import annotations
 
@@ -132,13 +133,118 @@ def test_flights_read_the_calibration_file(calibrated_run, tmp_path: Path) -> No
 def test_suite_flights_read_the_calibration_file(calibrated_run, tmp_path: Path) -> None:
     ckpt = calibrated_run["ckpt"]
     limits = ("limits.max_time_s=1", "limits.exploration_time_s=1")
-    run_suite(compose_app("fly", f"ckpt={ckpt}", "suite=heldout_small", *limits), tmp_path)
+    cfg = compose_app("fly", f"ckpt={ckpt}", "suite=heldout_small", "calibration=auto", *limits)
+    metrics = run_suite(cfg, tmp_path)
     manifest = json.loads((tmp_path / "manifest.json").read_text())
+    t = read_calibration(calibration_path(ckpt))["temperature"]
     assert manifest["calibration"]["applied"] is True
-    assert (
-        manifest["calibration"]["temperature"]
-        == read_calibration(calibration_path(ckpt))["temperature"]
+    assert manifest["calibration"]["temperature"] == t
+    assert metrics["suite/coll_temperature"] == t and metrics["calibration"] == "auto"
+    assert json.loads((tmp_path / "metrics.json").read_text()) == metrics
+
+
+def fly_dir(*overrides: str) -> str:
+    """The run directory mulvprl-fly gives these overrides."""
+    from hydra import compose, initialize_config_module
+    from hydra.core.hydra_config import HydraConfig
+
+    with initialize_config_module(version_base="1.3", config_module="mulvprl.conf"):
+        cfg = compose("fly", overrides=list(overrides), return_hydra_config=True)
+    HydraConfig.instance().set_config(cfg)
+    return str(cfg.hydra.run.dir)
+
+
+def test_a_calibration_file_does_not_change_a_default_flight(
+    calibrated_run, tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    # Issue 24: a calibration file beside the checkpoint silently changed the default flight.
+    ckpt = calibrated_run["ckpt"]
+    assert calibration_path(ckpt).is_file()
+    base = [f"ckpt={ckpt}", "world=office", "limits.max_time_s=1", "noise=false"]
+    flights, metrics = {}, {}
+    with caplog.at_level("INFO", logger="mulvprl.checkpoints"):
+        for name, extra in (("default", []), ("none", ["calibration=none"])):
+            metrics[name] = run_flight(compose_app("fly", *base, *extra), tmp_path / name)
+            flights[name] = json.loads((tmp_path / name / "flight.json").read_text())
+    assert flights["default"]["calibration"]["mode"] == "none"
+    assert flights["default"]["per_step"] == flights["none"]["per_step"]
+    assert metrics["default"]["flight/coll_temperature"] == 1.0
+    assert metrics["default"]["calibration"] == "none"
+    assert metrics["default"]["calibration_file"] is None
+    assert "p_coll as trained, T = 1 (calibration=none)" in caplog.messages
+
+
+def test_a_calibrated_flight_has_its_own_run_folder_and_records_its_temperature(
+    calibrated_run, tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    from mulvprl.compare import build_comparison, find_runs
+
+    ckpt = calibrated_run["ckpt"]
+    base = [f"ckpt={ckpt}", "world=office", "limits.max_time_s=1", "noise=false"]
+    assert fly_dir(*base, "calibration=auto") != fly_dir(*base)
+    assert "calibration=auto" in Path(fly_dir(*base, "calibration=auto")).name
+    t = read_calibration(calibration_path(ckpt))["temperature"]
+    with caplog.at_level("INFO", logger="mulvprl.checkpoints"):
+        metrics = run_flight(compose_app("fly", *base, "calibration=auto"), tmp_path / "auto")
+    assert metrics["flight/coll_temperature"] == t and metrics["calibration"] == "auto"
+    assert metrics["calibration_file"] == str(calibration_path(ckpt))
+    assert json.loads((tmp_path / "auto" / "metrics.json").read_text()) == metrics
+    assert [m for m in caplog.messages if m.startswith("p_coll")] == [
+        f"p_coll = sigmoid(logit / T), T = {t:.4g} from {calibration_path(ckpt)}"
+    ]
+    # mulvprl-compare keeps it apart from the uncalibrated flight and reads its temperature
+    run_flight(compose_app("fly", *base), tmp_path / "default")
+    for name, overrides in (("auto", ["calibration=auto"]), ("default", [])):
+        (tmp_path / name / ".hydra").mkdir()
+        (tmp_path / name / ".hydra" / "config.yaml").write_text("system: null\n")
+        (tmp_path / name / ".hydra" / "overrides.yaml").write_text(json.dumps(overrides))
+    runs, _ = find_runs([tmp_path])
+    comparison = build_comparison(runs, [tmp_path], ("flight/coll_temperature",))
+    temperatures = {g.variant: g.stats["flight/coll_temperature"].mean for g in comparison.groups}
+    assert sorted(temperatures.values()) == sorted([1.0, t]) and len(temperatures) == 2
+
+
+def refused_calibration(monkeypatch: pytest.MonkeyPatch) -> None:
+    """T = 50 flattens p_coll towards 0.5: the validation ECE gets worse."""
+    import mulvprl.evaluation.calibration as calibration
+
+    monkeypatch.setattr(calibration, "fit_temperature", lambda *args, **kwargs: 50.0)
+
+
+def test_eval_refuses_a_calibration_that_makes_the_ece_worse_unless_forced(
+    calibrated_run, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, caplog
+) -> None:
+    ckpt = tmp_path / "head" / "best.ckpt"
+    ckpt.parent.mkdir()
+    shutil.copy(calibrated_run["ckpt"], ckpt)
+    refused_calibration(monkeypatch)
+    base = [f"ckpt={ckpt}", f"out_dir={tmp_path / 'eval'}", "device=cpu", "pictures=false"]
+    with caplog.at_level("WARNING"):
+        metrics = eval_app.run_eval(compose_app("eval", *base, "calibrate=true"))
+    before = metrics["calibration/validation_ece_before"]
+    after = metrics["calibration/validation_ece_after"]
+    assert after > before
+    assert not calibration_path(ckpt).exists() and metrics["calibration_file"] is None
+    (line,) = [m for m in caplog.messages if "not written" in m]
+    assert f"({before:.4f} -> {after:.4f})" in line and "calibrate_force=true" in line
+    forced = compose_app("eval", *base, "calibrate=true", "calibrate_force=true")
+    metrics = eval_app.run_eval(forced)
+    assert read_calibration(calibration_path(ckpt), ckpt)["temperature"] == 50.0
+    assert metrics["calibration_file"] == str(calibration_path(ckpt))
+
+
+def test_training_refuses_a_calibration_that_makes_the_ece_worse_unless_forced(
+    tiny_sim_root: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    refused_calibration(monkeypatch)
+    refused = train_tiny(tiny_sim_root, tmp_path / "refused", "calibrate_coll=true")
+    assert not calibration_path(refused["ckpt"]).exists()
+    assert refused["metrics"]["calibration_file"] is None
+    assert refused["metrics"]["calibration/temperature"] == 50.0
+    forced = train_tiny(
+        tiny_sim_root, tmp_path / "forced", "calibrate_coll=true", "calibrate_force=true"
     )
+    assert read_calibration(calibration_path(forced["ckpt"]))["temperature"] == 50.0
 
 
 def test_a_calibration_of_other_weights_is_not_applied(calibrated_run, tmp_path: Path) -> None:

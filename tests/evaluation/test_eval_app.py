@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -119,14 +120,14 @@ def test_data_override_keeps_the_systems_sequence_keys(compose_eval, tiny_sim_ro
 
 
 def test_missing_viz_extra_is_a_warning_and_other_files_are_written(
-    compose_eval, monkeypatch, capsys
+    compose_eval, monkeypatch, caplog
 ) -> None:
     monkeypatch.setitem(sys.modules, "umap", None)  # import umap → ImportError
     cfg = compose_eval("maps=[umap]", "max_trajectories=2")
     eval_app.run_eval(cfg)
-    warning = [line for line in capsys.readouterr().err.splitlines() if "umap" in line]
+    warning = [r.getMessage() for r in caplog.records if r.levelname == "WARNING"]
     assert warning == [
-        "warning: umap map needs umap-learn: pip install 'mulvprl[viz]' "
+        "umap map needs umap-learn: pip install 'mulvprl[viz]' "
         "(or pip install umap-learn); map skipped"
     ]
     out = Path(cfg.out_dir)
@@ -220,7 +221,8 @@ def test_a_stage_one_checkpoint_names_the_final_stage(trained_run, compose_eval)
 
 def test_each_checkpoint_keeps_its_own_evaluation(trained_run) -> None:
     stage_dir = trained_run["run_dir"] / "head"
-    (numbered,) = stage_dir.glob("best-*.ckpt")
+    numbered = stage_dir / "best-000.ckpt"  # as a stage of an older mulvprl has it
+    shutil.copyfile(stage_dir / "best.ckpt", numbered)
     out_dirs = []
     for ckpt in (stage_dir / "best.ckpt", numbered, stage_dir / "last.ckpt"):
         cfg = compose_app("eval", f"ckpt={ckpt}", "device=cpu", "maps=[]", "pictures=false")

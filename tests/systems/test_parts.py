@@ -192,16 +192,23 @@ def test_the_training_step_logs_every_part_of_the_loss(monkeypatch) -> None:
         torch.optim.Adam,
         loss=lambda a, b, labels: {"loss": a["z"].sum(), "beta": torch.tensor(0.5)},
     )
-    calls = []
-    monkeypatch.setattr(stage, "log_dict", lambda values, **kw: calls.append((values, kw)))
+    logged, options = {}, []
+
+    def log_dict(values, **kw):
+        logged.update(values)
+        options.append(kw)
+
+    monkeypatch.setattr(stage, "log_dict", log_dict)
+    monkeypatch.setattr(stage, "log", lambda name, value, **kw: log_dict({name: value}, **kw))
     batch = {
         "frames": torch.rand(3, 1, 1, 48, 64),
         "task": torch.tensor([0, 1, 0]),
         "label": torch.rand(3),
     }
     loss = stage.training_step(batch, 0)
-    [(logged, options)] = calls
-    assert sorted(logged) == ["train/beta", "train/loss"] and options == {"batch_size": 3}
+    assert sorted(logged) == ["train/beta", "train/loss"]
+    assert all(kw["batch_size"] == 3 for kw in options)
+    assert [kw.get("prog_bar", False) for kw in options].count(True) == 1  # the loss on the bar
     assert logged["train/beta"].item() == 0.5
     torch.testing.assert_close(loss, logged["train/loss"])
     one = {k: v[1:2] for k, v in batch.items()}

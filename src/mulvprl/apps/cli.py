@@ -1,22 +1,29 @@
-"""What every Hydra app does before its body runs: paths with `=` in the command line, and a
-one-line error for an output folder that cannot be written."""
+"""What every Hydra app does around its body: paths with `=` in the command line, one-line errors
+for mistakes in the config (a misspelt key, a `???` value) and for an output folder that cannot
+be written, and the removal of the folders a failed run created."""
 
 from __future__ import annotations
 
 import functools
+import os
 import re
 import sys
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 import hydra
 from hydra.core.hydra_config import HydraConfig
+from hydra.errors import CompactHydraException
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
 
+from mulvprl.apps.user_errors import find_user_error
 from mulvprl.errors import MulvprlError
+from mulvprl.run_dir import discard_failed_start
 
 _OVERRIDE = re.compile(r"^(~|\+\+|\+)?[A-Za-z_][\w.\-/@]*=")
 # Hydra's own options that take the next argument as their value.
@@ -87,17 +94,48 @@ def hydra_app(config_name: str) -> Callable[[Callable[[DictConfig], Any]], Calla
         @functools.wraps(body)
         def main() -> Any:
             sys.argv[1:] = quote_path_values(sys.argv[1:])
-            return hydra_main()
+            with config_errors_as_one_line():
+                return hydra_main()
 
         return main
 
     return decorate
 
 
-def check_writable(folder: str | Path, hint: str = "") -> None:
+@contextmanager
+def config_errors_as_one_line() -> Iterator[None]:
+    """Hydra prints an error of the config as a traceback, or with a misleading hint ("use
+    +trainer.max_epoch=3" for a misspelt key); with HYDRA_FULL_ERROR it raises it here instead,
+    where a user's mistake becomes one line and Hydra's other messages are printed as it would."""
+    previous = os.environ.get("HYDRA_FULL_ERROR")
+    os.environ["HYDRA_FULL_ERROR"] = "1"
+    try:
+        yield
+    except Exception as error:
+        user_error = find_user_error(error)
+        if user_error is not None:
+            print(f"error: {user_error}", file=sys.stderr)
+            sys.exit(1)
+        if not isinstance(error, CompactHydraException):
+            raise
+        print(error, file=sys.stderr)
+        if isinstance(error.__cause__, OmegaConfBaseException):
+            print(error.__cause__, file=sys.stderr)
+        sys.exit(1)
+    finally:
+        if previous is None:
+            os.environ.pop("HYDRA_FULL_ERROR", None)
+        else:
+            os.environ["HYDRA_FULL_ERROR"] = previous
+
+
+def check_writable(folder: str | Path, hint: str = "") -> Path | None:
     """Create `folder` and write a file in it, or raise a one-line MulvprlError naming it and,
-    with `hint`, the setting that chooses it."""
+    with `hint`, the setting that chooses it. Returns the topmost folder it created (None: there
+    was one), for `discarded_if_failed`."""
     folder = Path(folder)
+    absolute = folder.absolute()
+    created = next((p for p in reversed((absolute, *absolute.parents)) if not p.exists()), None)
     try:
         folder.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryFile(dir=folder):
@@ -109,6 +147,31 @@ def check_writable(folder: str | Path, hint: str = "") -> None:
         reason = f"{blocker} is a file" if blocker else error.strerror or type(error).__name__
         where = f"; set {hint} to a writable folder" if hint else ""
         raise MulvprlError(f"{folder}: cannot write the output folder ({reason}){where}") from None
+    return created
+
+
+@contextmanager
+def discarded_if_failed(
+    folder: str | Path, created: Path | None, own: Iterable[str]
+) -> Iterator[None]:
+    """Around an app's body: when it raises, remove the app's `own` entries of `folder`, and
+    `folder` up to `created` (the topmost folder that `check_writable` created for it) where that
+    leaves them empty. A folder that was there before is left as it is."""
+    try:
+        yield
+    except Exception:
+        if created is not None:
+            discard_failed_start(Path(folder).absolute(), created.parent, own)
+        raise
+
+
+# Run folder -> the topmost folder that OutputFolderCheck created for it in this process.
+_CREATED_RUN_FOLDERS: dict[Path, Path | None] = {}
+
+
+def created_run_folder(folder: str | Path) -> Path | None:
+    """The topmost folder that OutputFolderCheck created for Hydra's run folder `folder`."""
+    return _CREATED_RUN_FOLDERS.get(Path(folder).absolute())
 
 
 class OutputFolderCheck(Callback):
@@ -128,8 +191,9 @@ class OutputFolderCheck(Callback):
     @staticmethod
     def _check(config: DictConfig, key: str, hint: str) -> None:
         HydraConfig.instance().set_config(config)  # for ${hydra:...}, as Hydra does next anyway
+        folder = str(OmegaConf.select(config, key))
         try:
-            check_writable(str(OmegaConf.select(config, key)), hint)
+            _CREATED_RUN_FOLDERS[Path(folder).absolute()] = check_writable(folder, hint)
         except MulvprlError as error:
             print(f"error: {error}", file=sys.stderr)
             sys.exit(1)

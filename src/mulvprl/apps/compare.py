@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from mulvprl.apps.cli import check_writable
+from mulvprl.apps.user_errors import exit_on_user_error
 from mulvprl.compare import (
     DEFAULT_METRICS,
     build_comparison,
@@ -22,7 +23,7 @@ from mulvprl.compare import (
     write_comparison,
 )
 from mulvprl.control.scores import McNemar, mcnemar_exact, paired_outcomes
-from mulvprl.errors import MulvprlError, exit_on_user_error
+from mulvprl.errors import MulvprlError
 
 SUITE_MANIFEST, SUITE_FLIGHTS = "manifest.json", "flights.jsonl"
 

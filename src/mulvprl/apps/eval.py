@@ -8,18 +8,24 @@ evaluation itself is `mulvprl.evaluation.run`; this app adds the loggers.
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from hydra.core.hydra_config import HydraConfig
 from lightning.pytorch.loggers import TensorBoardLogger, WandbLogger
 from matplotlib.image import imread
 from omegaconf import DictConfig, OmegaConf
 
-from mulvprl.apps.cli import hydra_app
-from mulvprl.errors import exit_on_user_error
+from mulvprl.apps.cli import created_run_folder, discarded_if_failed, hydra_app
+from mulvprl.apps.console import route_lightning_logs
+from mulvprl.apps.report import print_results
+from mulvprl.apps.user_errors import exit_on_user_error
 from mulvprl.evaluation.run import EvalOptions, Evaluated, evaluate_checkpoint
 from mulvprl.training.loggers import LogJob, build_loggers, finish_loggers
+
+log = logging.getLogger(__name__)
 
 
 def run_eval(cfg: DictConfig) -> dict[str, Any]:
@@ -29,7 +35,7 @@ def run_eval(cfg: DictConfig) -> dict[str, Any]:
     evaluated = evaluate_checkpoint(options)
     if cfg.get("logger"):
         log_results(cfg, evaluated, options.out_dir)
-    print(f"mulvprl-eval: {cfg.split} of {evaluated.run_info['data']} -> {options.out_dir}")
+    log.info(f"{cfg.split} of {evaluated.run_info['data']} -> {options.out_dir}")
     return evaluated.metrics
 
 
@@ -58,8 +64,12 @@ def log_results(cfg: DictConfig, evaluated: Evaluated, out_dir: Path) -> None:
 
 @hydra_app("eval")
 def main(cfg: DictConfig) -> None:
-    with exit_on_user_error():
-        run_eval(cfg)
+    route_lightning_logs()
+    hydra_cfg = HydraConfig.get()
+    out, own = hydra_cfg.runtime.output_dir, [f"{hydra_cfg.job.name}.log"]
+    with exit_on_user_error(), discarded_if_failed(out, created_run_folder(out), own):
+        metrics = run_eval(cfg)
+    print_results(metrics, Path(cfg.out_dir))
 
 
 if __name__ == "__main__":

@@ -20,8 +20,9 @@ from hydra.utils import instantiate
 from omegaconf import DictConfig
 
 from mulvprl.apps.cli import check_writable, hydra_app
+from mulvprl.apps.user_errors import exit_on_user_error
 from mulvprl.checkpoints import load_trained
-from mulvprl.errors import MulvprlError, exit_on_user_error
+from mulvprl.errors import MulvprlError
 from mulvprl.export import (
     BUDGET_BYTES,
     PolicyGraph,

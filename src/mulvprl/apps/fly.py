@@ -1,5 +1,6 @@
 """mulvprl-fly: fly a trained policy, or a reference, closed-loop through a named world, or
-through every world of a held-out suite in lockstep (`suite=heldout`).
+through every world of a suite in lockstep (`suite=heldout`, the development suite; `suite=sealed`
+with `decision=`, a line of the ledger).
 
 The run directory is deterministic per (policy or checkpoint, world or suite, seed and other
 overrides), so a multirun over systems × worlds × seeds is a Table-7 analogue that
@@ -10,6 +11,7 @@ its training seeds. The flights themselves are `mulvprl.control.runs`.
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 from typing import Any
 
@@ -17,17 +19,24 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
 from mulvprl.apps.cli import hydra_app
+from mulvprl.apps.console import route_lightning_logs
+from mulvprl.apps.user_errors import exit_on_user_error
 from mulvprl.control import runs
 from mulvprl.control.pilots import PilotChoice
-from mulvprl.errors import MulvprlError, exit_on_user_error
+from mulvprl.errors import MulvprlError, integer
 from mulvprl.run_dir import discard_failed_start
+
+log = logging.getLogger(__name__)
 
 
 def run_flight(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
     """`world=` flown once into `run_dir`; its metrics."""
+    if cfg.decision is not None:
+        raise MulvprlError("decision: only with suite=sealed, whose flights the ledger records")
     options = runs.FlightOptions.from_mapping(cfg)
     choice = PilotChoice.from_mapping(cfg)
-    return runs.run_flight(choice, str(cfg.world), int(cfg.seed), options, run_dir, cfg.video)
+    seed = integer(cfg.seed, "seed", 0)
+    return runs.run_flight(choice, str(cfg.world), seed, options, run_dir, cfg.video)
 
 
 def run_suite(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
@@ -37,13 +46,20 @@ def run_suite(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
     options = runs.FlightOptions.from_mapping(cfg)
     choice = PilotChoice.from_mapping(cfg)
     streams = None if cfg.streams is None else int(cfg.streams)
-    return runs.run_suite(choice, str(cfg.suite), cfg.flight_seeds, options, run_dir, streams)
+    decision = None if cfg.decision is None else str(cfg.decision)
+    ledger = None if cfg.ledger is None else Path(str(cfg.ledger))
+    return runs.run_suite(
+        choice, str(cfg.suite), cfg.flight_seeds, options, run_dir, streams, decision, ledger
+    )
 
 
 @hydra_app("fly")
 def main(cfg: DictConfig) -> None:
+    route_lightning_logs()
     hydra_cfg = HydraConfig.get()
     run_dir = Path(hydra_cfg.runtime.output_dir)
+    where = f"suite {cfg.suite}" if cfg.suite else str(cfg.world)
+    log.info(f"flying {cfg.ckpt if cfg.policy == 'model' else cfg.policy} through {where}")
     with exit_on_user_error():
         try:
             m = (run_suite if cfg.suite else run_flight)(cfg, run_dir)
@@ -53,14 +69,14 @@ def main(cfg: DictConfig) -> None:
             discard_failed_start(run_dir, Path(cfg.paths.output_dir), own)
             raise
     if cfg.suite:
-        print(
+        log.info(
             f"{m['system']} on suite {m['suite/name']} ({m['suite/flights']} flights): success "
             f"{m['suite/success']:.0%} [{m['suite/success_lo']:.0%}, {m['suite/success_hi']:.0%}],"
             f" progress {m['suite/progress']:.0%}, trapped {m['suite/trapped_rate']:.0%} "
             f"-> {run_dir}"
         )
         return
-    print(
+    log.info(
         f"{m['system']} in {m['data']} (seed {m['seed']}): {m['flight/outcome']} after "
         f"{m['flight/path_length_m']:.1f} m, {m['flight/time_s']:.1f} s -> {run_dir}"
     )

@@ -21,6 +21,7 @@ from pathlib import Path
 from hydra import compose, initialize_config_module
 from omegaconf import DictConfig
 
+from mulvprl.apps.user_errors import exit_on_user_error
 from mulvprl.compare.protocol import (
     Flying,
     PaperProtocol,
@@ -30,7 +31,7 @@ from mulvprl.compare.protocol import (
 )
 from mulvprl.compare.results import MIRROR_SYSTEMS
 from mulvprl.conf import __file__ as conf_init
-from mulvprl.errors import MulvprlError, exit_on_user_error
+from mulvprl.errors import MulvprlError
 
 SYSTEMS = tuple(sorted(p.stem for p in (Path(conf_init).parent / "experiment").glob("*.yaml")))
 # The document whose marked Table 7 block `--fly` rewrites on the simulator.

@@ -5,8 +5,8 @@ from pathlib import Path
 from omegaconf import DictConfig, OmegaConf
 
 from mulvprl.apps.cli import check_writable, hydra_app
+from mulvprl.apps.user_errors import exit_on_user_error
 from mulvprl.conf.schemas import SIMULATE_APP_KEYS
-from mulvprl.errors import exit_on_user_error
 from mulvprl.sim import RecorderOptions, record_dataset
 
 

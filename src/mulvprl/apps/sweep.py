@@ -13,7 +13,7 @@ from hydra.experimental.callback import Callback
 from hydra.types import RunMode
 from omegaconf import DictConfig
 
-from mulvprl.errors import find_user_error
+from mulvprl.apps.user_errors import find_user_error
 
 log = logging.getLogger(__name__)
 

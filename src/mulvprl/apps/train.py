@@ -19,7 +19,7 @@ from omegaconf import DictConfig
 from mulvprl.apps.cli import hydra_app
 from mulvprl.apps.console import next_steps, route_lightning_logs
 from mulvprl.apps.report import print_results
-from mulvprl.errors import exit_on_user_error
+from mulvprl.apps.user_errors import exit_on_user_error
 from mulvprl.training import optimized_value, train_run
 from mulvprl.training.console import PhaseTimer
 
@@ -48,7 +48,8 @@ def main(cfg: DictConfig) -> float | None:
             print("Timings:\n" + "\n".join(timer.lines()))
         checkpoints = metrics.get("checkpoints") or {}
         if checkpoints:
-            print("\n".join(next_steps(run_dir, checkpoints, list(cfg.stages)[-1])))
+            collision = "test/coll_acc" in metrics
+            print("\n".join(next_steps(run_dir, checkpoints, list(cfg.stages)[-1], collision)))
     return value
 
 

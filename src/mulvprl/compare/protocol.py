@@ -13,7 +13,6 @@ keys, not how they are found.
 
 from __future__ import annotations
 
-import json
 import multiprocessing
 import os
 import shutil
@@ -38,7 +37,8 @@ from mulvprl.control.pilots import PilotChoice
 from mulvprl.control.runs import FlightOptions, run_suite
 from mulvprl.errors import MulvprlError
 from mulvprl.evaluation.run import EvalOptions, evaluate_checkpoint
-from mulvprl.run_dir import METRICS_FILE, write_json_atomic
+from mulvprl.ledger import cpu_model
+from mulvprl.run_dir import METRICS_FILE, read_json, write_json_atomic
 
 RECORD_FILE = "protocol.json"
 SCREEN = Path("bench") / "results" / "protocol.json"
@@ -328,19 +328,6 @@ def protocol_settings(protocol: str, overrides: Sequence[str], compose: Compose)
         "batch_size": data.batch_size,
         "max_steps": trainer.max_steps,
     }
-
-
-def cpu_model() -> str:
-    try:
-        lines = subprocess.run(["lscpu"], capture_output=True, text=True).stdout.splitlines()
-    except OSError:
-        return "unknown CPU"
-    names = [line.split(":", 1)[1].strip() for line in lines if line.startswith("Model name")]
-    return names[0] if names else "unknown CPU"
-
-
-def read_json(path: Path) -> dict | None:
-    return json.loads(path.read_text()) if path.is_file() else None
 
 
 def run_protocol(plan: PaperProtocol, command_line: str, compose: Compose) -> None:

@@ -41,7 +41,7 @@ class PilotChoice:
             policy=str(cfg["policy"]),
             ckpt=cfg["ckpt"],
             coll_ckpt=cfg["coll_ckpt"],
-            calibration=cfg.get("calibration", "auto"),
+            calibration=cfg["calibration"],
             warmup=cfg["warmup"],
             streaming=cfg["streaming"],
             reference_size=(int(reference["width"]), int(reference["height"])),

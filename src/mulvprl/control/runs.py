@@ -1,6 +1,7 @@
 """A flight run: one flight through a named world (flight.json, flight.png, metrics.json, a video),
-or every world of a held-out suite × flight seeds in lockstep (manifest.json, flights.jsonl,
-scores.json, suite.png, metrics.json last), into a run directory that mulvprl-compare reads.
+or every world of a suite × flight seeds in lockstep (manifest.json, flights.jsonl,
+scores.json, suite.png, metrics.json last; for the sealed suite then a line of its ledger), into
+a run directory that mulvprl-compare reads.
 
 Not exported by `mulvprl.control` (it loads checkpoints, see `mulvprl.control.pilots`).
 """
@@ -25,9 +26,12 @@ from mulvprl.control.pilots import PilotChoice, load_pilot
 from mulvprl.control.policies import FlyingPolicy, Window
 from mulvprl.control.recording import VideoWriter, annotate_frame, draw_flight, draw_suite
 from mulvprl.control.scores import suite_metrics, suite_scores
-from mulvprl.errors import MulvprlError
+from mulvprl.errors import MulvprlError, integer
+from mulvprl.evaluation.calibration import file_sha256
+from mulvprl.ledger import append_line, check_writable, ledger_line
 from mulvprl.run_dir import METRICS_FILE, write_json_atomic
 from mulvprl.sim import CAMERA_RATE_HZ, Camera, flight_suite, named_world, suite_manifest
+from mulvprl.sim import suite as suites
 
 log = logging.getLogger(__name__)
 # `mulvprl-compare outputs/flights --metrics ...` with these gives the Table-7 analogue
@@ -82,7 +86,7 @@ class FlightOptions:
             height=camera["height"],
             camera_noise_std=float(camera["noise_std"]),
             noise=cfg["noise"],
-            threads=int(cfg["threads"]),
+            threads=integer(cfg["threads"], "threads", 1),
         )
 
     def camera(self, frame_size: tuple[int, int]) -> Camera:
@@ -119,6 +123,19 @@ def _flown_by(flying: FlyingPolicy, controller: ControllerParams) -> dict[str, A
         # the frames the policy saw, [t-kn, ..., t]: n frames = n/CAMERA_RATE_HZ s apart
         "window": _described(flying.window),
         "coll_window": _described(flying.coll_window),
+    }
+
+
+def flown_calibration(flying: FlyingPolicy, prefix: str) -> dict[str, Any]:
+    """metrics.json's record of p_coll's calibration: `<prefix>/coll_temperature` (1: the head
+    as trained), `calibration` (none | auto | file) and the file applied; none for a reference."""
+    info = flying.calibration
+    if info is None:
+        return {}
+    return {
+        f"{prefix}/coll_temperature": float(info["temperature"]),
+        "calibration": info["mode"],
+        "calibration_file": info["file"] if info["applied"] else None,
     }
 
 
@@ -172,7 +189,7 @@ def run_flight(
         "calibration": flying.calibration,
     }
     write_json_atomic(run_dir / "flight.json", flight)
-    cv2.imwrite(str(run_dir / "flight.png"), draw_flight(world, record))
+    cv2.imwrite(str(run_dir / "flight.png"), draw_flight(world, record, flying.system))
     metrics = {
         "system": flying.system,
         "data": world_name,
@@ -182,6 +199,7 @@ def run_flight(
         **{f"flight/{k}": summary[k] for k in ("path_length_m", "time_s", "mean_speed_mps")},
         **{f"flight/{k}": summary[k] for k in ("progress_m", "min_clearance_m")},
         **{f"flight/{o}": float(record.outcome == o) for o in OUTCOMES},
+        **flown_calibration(flying, "flight"),
     }
     write_json_atomic(run_dir / METRICS_FILE, metrics)
     return metrics
@@ -205,16 +223,35 @@ def run_suite(
     options: FlightOptions,
     run_dir: Path,
     streams: int | None = None,
+    decision: str | None = None,
+    ledger: Path | None = None,
 ) -> dict[str, Any]:
     """Fly every world of `suite_name` × `flight_seeds` in lockstep, `streams` flights at once
     (None: all); write manifest.json, flights.jsonl, scores.json, suite.png and metrics.json
-    (last); return the metrics."""
+    (last); return the metrics.
+
+    The sealed suite flies only for a `decision` (what the flight is for) and appends its line to
+    `ledger` once metrics.json is written; another suite takes neither."""
+    name = suites.suite_name(suite_name)  # development flies, and is recorded as, heldout
+    if name == suites.SEALED:
+        if not (decision and str(decision).strip()):
+            raise MulvprlError(
+                "decision: required with suite=sealed (what this flight of the sealed suite is "
+                "for, e.g. decision='final: MulVPRL vs DroNet'); it is recorded in the ledger"
+            )
+        if ledger is None:
+            raise MulvprlError("ledger: required with suite=sealed (the file its line goes to)")
+        check_writable(ledger)
+    elif decision is not None:
+        raise MulvprlError(
+            f"decision: only with suite=sealed, whose flights the ledger records (not {name})"
+        )
     torch.set_num_threads(options.threads)
     cv2.setNumThreads(1)
     seeds = [int(s) for s in flight_seeds]
     if len(set(seeds)) != len(seeds):
         raise MulvprlError(f"flight_seeds={seeds}: expected distinct seeds")
-    suite = flight_suite(suite_name)
+    suite = flight_suite(name)
     flights = suite_flights(suite, seeds)
     flying = load_pilot(choice, len(flights) if streams is None else streams)
     pilot = flying.batch_pilot(flights)
@@ -223,7 +260,8 @@ def run_suite(
     (run_dir / METRICS_FILE).unlink(missing_ok=True)  # a failed rerun leaves no stale results
     worlds = suite_manifest(suite)
     manifest = {
-        "suite": suite_name,
+        "suite": name,
+        **({"decision": decision} if name == suites.SEALED else {}),
         **worlds,
         "flight_seeds": seeds,
         "policy": choice.policy,
@@ -249,16 +287,25 @@ def run_suite(
     write_json_atomic(run_dir / "scores.json", scores)
     n = len(seeds)  # suite_flights: world by world, every seed of a world in a row
     per_world = [records[i * n : (i + 1) * n] for i in range(len(suite))]
-    cv2.imwrite(str(run_dir / "suite.png"), draw_suite([w.world for w in suite], per_world))
+    picture = draw_suite([w.world for w in suite], per_world, flying.system, name)
+    cv2.imwrite(str(run_dir / "suite.png"), picture)
     metrics = {
         "system": flying.system,
-        "data": suite_data(suite_name, worlds["hash"], seeds),
+        "data": suite_data(name, worlds["hash"], seeds),
         "seed": flying.training_seed,
         TRAINING_VARIANT: flown_variant(choice),
-        "suite/name": suite_name,
+        "suite/name": name,
         "suite/hash": worlds["hash"],
         "suite/flight_seeds": ",".join(str(s) for s in seeds),
         **suite_metrics(scores),
+        **flown_calibration(flying, "suite"),
     }
     write_json_atomic(run_dir / METRICS_FILE, metrics)
+    if name == suites.SEALED:
+        model = choice.policy == "model"  # a reference flies no checkpoint
+        files = {"ckpt": choice.ckpt, "coll_ckpt": choice.coll_ckpt}
+        hashes = {k: file_sha256(f) if model and f else None for k, f in files.items()}
+        line = ledger_line(str(decision), manifest, metrics, run_dir, hashes, options.threads)
+        append_line(ledger, line)
+        log.info("%s: recorded this flight of the sealed suite", ledger)
     return metrics

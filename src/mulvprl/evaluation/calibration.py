@@ -199,6 +199,20 @@ def calibration_metrics(result: Mapping[str, Any]) -> dict[str, float]:
     return metrics
 
 
+def refusal(result: Mapping[str, Any], force_key: str) -> str | None:
+    """Why a `calibrate` result is not to be written: its T makes the ECE of the split it was
+    fitted on worse (T minimises the NLL, not the ECE, so it can); None when it does not, and
+    the one line to say so, naming `force_key` (the config key that writes it anyway)."""
+    split = result["fitted_on"]
+    before, after = result[split]["ece_before"], result[split]["ece_after"]
+    if after <= before:
+        return None
+    return (
+        f"p_coll temperature {result['temperature']:.4g} not written: it makes the {split} ECE "
+        f"worse ({before:.4f} -> {after:.4f}); {force_key}=true writes it anyway"
+    )
+
+
 def write_calibration(ckpt: str | Path, result: Mapping[str, Any], **about: Any) -> Path:
     """Write `result` (from `calibrate`) beside `ckpt`, with the checkpoint's name and hash."""
     ckpt = Path(ckpt)

@@ -7,7 +7,7 @@ metrics (same loader, same NavigationMetrics, same precision).
 
 from __future__ import annotations
 
-import sys
+import logging
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,11 +30,17 @@ from mulvprl.evaluation import (
     steering_histogram,
     write_predictions_csv,
 )
-from mulvprl.evaluation.calibration import calibrate, calibration_metrics, write_calibration
+from mulvprl.evaluation.calibration import (
+    calibrate,
+    calibration_metrics,
+    refusal,
+    write_calibration,
+)
 from mulvprl.models import count_parameters, trainable_parameters
 from mulvprl.run_dir import METRICS_FILE, write_json_atomic
 from mulvprl.tasks import TESTING, VALIDATION
 
+log = logging.getLogger(__name__)
 PREDICTIONS_FILE = "predictions.csv"
 PICTURES = (
     "steering_curves.png",
@@ -51,7 +57,8 @@ class EvalOptions:
     """What to evaluate and how: `ckpt` on `split` into `out_dir`, on `data` (a data config,
     None: the run's own), on `device` (auto: cuda when available) at `precision` (None: the
     run's); acc_ε at `epsilons`; the pictures with `maps` of at most `max_points` samples and
-    `max_trajectories` panels, seeded by `seed`; `calibrate` also fits p_coll's temperature."""
+    `max_trajectories` panels, seeded by `seed`; `calibrate` also fits p_coll's temperature,
+    written unless it makes the validation ECE worse (`calibrate_force`: written anyway)."""
 
     ckpt: str
     split: str
@@ -62,6 +69,7 @@ class EvalOptions:
     epsilons: tuple[float, ...]
     pictures: bool
     calibrate: bool
+    calibrate_force: bool
     maps: tuple[str, ...]
     max_points: int
     max_trajectories: int
@@ -82,6 +90,7 @@ class EvalOptions:
             epsilons=tuple(float(e) for e in cfg["epsilons"]),
             pictures=cfg["pictures"],
             calibrate=cfg.get("calibrate", False),
+            calibrate_force=cfg.get("calibrate_force", False),
             maps=tuple(cfg["maps"] or ()),
             max_points=cfg["max_points"],
             max_trajectories=cfg["max_trajectories"],
@@ -127,6 +136,7 @@ def evaluate_checkpoint(options: EvalOptions) -> Evaluated:
         device = "cuda" if torch.cuda.is_available() else "cpu"
     precision = options.precision or run_config.trainer.get("precision") or "32-true"
     epsilons = options.epsilons
+    log.info(f"evaluating {options.ckpt} on the {options.split} split of {datamodule.name}")
     evaluation = evaluate(trained.module, datamodule, options.split, device, precision, epsilons)
 
     out_dir = options.out_dir
@@ -144,7 +154,8 @@ def evaluate_checkpoint(options: EvalOptions) -> Evaluated:
         **metrics_record(evaluation, epsilons),
     }
     if options.calibrate:
-        metrics.update(calibrate_checkpoint(trained, datamodule, device, precision))
+        force = options.calibrate_force
+        metrics.update(calibrate_checkpoint(trained, datamodule, device, precision, force))
     write_json_atomic(out_dir / METRICS_FILE, metrics)
     write_predictions_csv(evaluation.predictions, out_dir / PREDICTIONS_FILE)
     pictures = draw_pictures(options, evaluation, run_info) if options.pictures else {}
@@ -152,21 +163,26 @@ def evaluate_checkpoint(options: EvalOptions) -> Evaluated:
 
 
 def calibrate_checkpoint(
-    trained: TrainedSystem, datamodule: Any, device: str, precision: str | int
+    trained: TrainedSystem, datamodule: Any, device: str, precision: str | int, force: bool = False
 ) -> dict[str, Any]:
-    """Fit p_coll's temperature on the validation split, write it beside the checkpoint (where a
-    flight finds it); metrics.json's calibration/* numbers (the test split's held out)."""
+    """Fit p_coll's temperature on the validation split, write it beside the checkpoint (where
+    `mulvprl-fly calibration=auto` finds it) unless it makes the validation ECE worse and not
+    `force`; metrics.json's calibration/* numbers (the test split's held out)."""
     result = calibrate(trained.module, datamodule, device, precision, VALIDATION, (TESTING,))
     if result is None:
         raise MulvprlError(
             f"calibrate=true: {trained.path} has no collision head (calibrate the coll_ckpt "
             "system whose collision head sets the speed)"
         )
+    numbers = calibration_metrics(result)
+    refused = None if force else refusal(result, "calibrate_force")
+    if refused is not None:
+        log.warning(refused)
+        return {**numbers, "calibration_file": None}
     about = {"system": trained.config.get("system"), "data": datamodule.name}
     path = write_calibration(trained.path, result, **about)
-    numbers = calibration_metrics(result)
-    print(
-        f"mulvprl-eval: p_coll temperature {result['temperature']:.4g} (validation ECE "
+    log.info(
+        f"p_coll temperature {result['temperature']:.4g} (validation ECE "
         f"{numbers['calibration/validation_ece_before']:.4f} -> "
         f"{numbers['calibration/validation_ece_after']:.4f}) -> {path}"
     )
@@ -201,6 +217,10 @@ def draw_pictures(
             evaluation.confusion, out_dir / "confusion_matrix.png", title
         )
     for method in options.maps:
+        log.info(
+            f"drawing the {method} map of at most {options.max_points} representations "
+            "(a minute or two on a CPU; maps=[] skips it)"
+        )
         try:
             pictures[f"map_{method}"] = representation_map(
                 predictions,
@@ -211,5 +231,5 @@ def draw_pictures(
                 title,
             )
         except MissingExtraError as error:
-            print(f"warning: {error}; map skipped", file=sys.stderr)
+            log.warning(f"{error}; map skipped")
     return pictures

@@ -1,5 +1,6 @@
 """What a training shows while it runs: stage-named progress bars, one model summary per stage as
-a log record, and the wall-clock time of each phase."""
+a log record, the wall-clock time of each phase, and at the end of each stage one line that says
+whether it learned (its validation metrics beside the trivial references)."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ from contextlib import contextmanager
 from typing import Any
 
 from lightning.pytorch.callbacks import ModelSummary, RichProgressBar
+from lightning.pytorch.utilities import rank_zero_only
 from lightning.pytorch.utilities.model_summary.model_summary import _format_summary_table
 
 log = logging.getLogger(__name__)
@@ -91,3 +93,47 @@ def format_seconds(seconds: float) -> str:
         if minutes < 60
         else f"{minutes // 60} h {minutes % 60:02d} min"
     )
+
+
+def validation_line(stage: str, metrics: dict[str, float]) -> tuple[str, bool]:
+    """`<stage>: val ...`: a policy's steering RMSE and collision accuracy beside their trivial
+    references (NavigationMetrics' `*_constant`, `*_majority`), each task no better than its
+    reference marked `not learned`; val/loss for a stage without policy metrics. Also whether
+    every task measured beat its reference."""
+    parts, learned = [], True
+    rmse, constant = metrics.get("val/steer_rmse"), metrics.get("val/steer_rmse_constant")
+    if rmse is not None:
+        text = f"steer RMSE {rmse:.3f}"
+        if constant is not None:
+            text += f" (constant {constant:.3f})"
+            if rmse >= constant:
+                text += ": not learned"
+                learned = False
+        parts.append(text)
+    acc, majority = metrics.get("val/coll_acc"), metrics.get("val/coll_acc_majority")
+    if acc is not None:
+        text = f"collision accuracy {acc:.3f}"
+        if majority is not None:
+            if f"{acc:.3f}" == f"{majority:.3f}":
+                text += " = majority"
+            else:
+                text += f" (majority {majority:.3f})"
+            if acc <= majority:
+                text += ": not learned"
+                learned = False
+        parts.append(text)
+    if not parts:
+        loss = metrics.get("val/loss")
+        parts.append("not validated" if loss is None else f"val loss {loss:.4g}")
+        return f"{stage}: {parts[0]}", learned
+    return f"{stage}: val " + ", ".join(parts), learned
+
+
+@rank_zero_only
+def log_validation(stage: str, metrics: dict[str, float]) -> None:
+    """The stage's `validation_line`, as a warning when a task did not beat its reference."""
+    line, learned = validation_line(stage, metrics)
+    if learned:
+        log.info(line)
+    else:
+        log.warning(line)

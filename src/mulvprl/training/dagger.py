@@ -28,7 +28,7 @@ from mulvprl.control.flight import FlightLimits
 from mulvprl.control.lockstep import CameraPilots, FlightSpec, fly_suite
 from mulvprl.control.streaming import BatchPolicy
 from mulvprl.errors import MulvprlError
-from mulvprl.run_dir import METRICS_FILE, STAGE_DONE_FILE, write_json_atomic
+from mulvprl.run_dir import METRICS_FILE, STAGE_DONE_FILE, replacing_run, write_json_atomic
 from mulvprl.sim import Camera, Pose, World
 from mulvprl.sim.camera import BASE_NOISE_STD
 from mulvprl.sim.dagger import RoundSummary, VisitedStates, read_round, recorded_worlds, write_round
@@ -36,7 +36,7 @@ from mulvprl.sim.options import RecorderOptions
 from mulvprl.tasks import TRAINING
 from mulvprl.training.console import PhaseTimer
 from mulvprl.training.sim_data import Worlds, recorder_options, sim_worlds
-from mulvprl.training.stages import finished_metrics, train_stages
+from mulvprl.training.stages import finished_metrics, log_to_new_loggers, train_stages
 
 log = logging.getLogger(__name__)
 STREAMS = 16  # DAgger flights flown at once (one batched policy call per step)
@@ -169,8 +169,9 @@ def dagger_data(
     if index == 1:
         check_recorded(worlds, previous, options)
     count = len(worlds) * options.flights_per_world
-    # Flown as mulvprl-fly flies it: p_coll calibrated where calibrate_coll=true left a file.
-    policy = load_policy(ckpt, streams=min(count, STREAMS), calibration="auto").policy
+    # Flown as mulvprl-fly flies it by default: the collision head as trained (calibration=none),
+    # so a calibration file beside the checkpoint never changes the data.
+    policy = load_policy(ckpt, streams=min(count, STREAMS), calibration="none").policy
     camera = Camera(width=frame_size[0], height=frame_size[1], noise_std=BASE_NOISE_STD)
     visits = fly_visits(policy, worlds, camera, options, seed=[seed, index])
     recorded = recorded or RecorderOptions(width=camera.width, height=camera.height)
@@ -203,9 +204,20 @@ def train_dagger(
             "train it without DDP (trainer=default)"
         )
     rounds = [round_dir(run_dir, index) for index in range(options.rounds + 1)]
-    finished = finished_metrics(run_dir, cfg.resume, rounds)
+    finished = finished_metrics(run_dir, cfg.resume)
     if finished is not None:
+        for index, here in enumerate(rounds):
+            log_to_new_loggers(round_config(cfg, None), here, f"round{index}/")
         return finished
+    own = [*(here.name for here in rounds), METRICS_FILE]
+    with replacing_run(run_dir, own, enabled=not cfg.resume):
+        return dagger_rounds(cfg, run_dir, options, timer, rounds)
+
+
+def dagger_rounds(
+    cfg: DictConfig, run_dir: Path, options: DaggerOptions, timer: PhaseTimer, rounds: list[Path]
+) -> dict[str, Any]:
+    """`train_dagger` once the run is to be trained: each round's data, then its stages."""
     recorded = recorder_options(cfg.data, "dagger", options.scale, options.seed)
     worlds = sim_worlds("dagger", options.worlds, TRAINING, recorded)
     if (Path(cfg.data.root) / TRAINING).is_dir():  # else recorded by round 0, checked after it

@@ -2,7 +2,8 @@
 
 A resumed stage continues its loggers' history: the CSV keeps its rows, TensorBoard hides the
 events after the checkpoint (`purge_step`), W&B continues the same run id. Rows logged after the
-checkpoint the stage resumes from are dropped, since the resumed run logs those steps again.
+checkpoint the stage resumes from are dropped, since the resumed run logs those steps again. A
+logger added to a finished stage gets its CSV history replayed (`replay_history`).
 """
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ from __future__ import annotations
 import csv
 import netrc
 import os
+import shutil
 import uuid
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -23,6 +25,8 @@ from lightning.pytorch.loggers.logger import rank_zero_experiment
 from omegaconf import DictConfig
 
 WANDB_ID_FILE = "wandb_id"
+# What a logger that joins a finished run replays: the stage's CSV history (HistoryCSVLogger's)
+CSV_HISTORY = Path("csv") / "metrics.csv"
 
 
 def wandb_credentials_found() -> bool:
@@ -158,3 +162,48 @@ def finish_loggers(loggers: Sequence[Logger]) -> None:
     for logger in loggers:
         if isinstance(logger, WandbLogger) and logger._experiment is not None:
             logger.experiment.finish()
+
+
+def has_logged(name: str, log_dir: Path) -> bool:
+    """Whether the configured logger `name` has logged the job of `log_dir`: its W&B run id or
+    its own non-empty folder there (`<log_dir>/<name>/`, as `build_loggers` names it)."""
+    if name == "wandb":
+        return (log_dir / WANDB_ID_FILE).is_file()
+    folder = log_dir / name
+    return folder.is_dir() and any(folder.iterdir())
+
+
+def history_rows(path: Path) -> list[tuple[int, dict[str, float]]]:
+    """A CSV history's rows as (step, metrics), in the order they were logged."""
+    rows = []
+    with open(path, newline="") as f:
+        for row in csv.DictReader(f):
+            step = int(float(row.pop("step")))
+            rows.append((step, {k: float(v) for k, v in row.items() if v not in ("", None)}))
+    return rows
+
+
+def replay_history(
+    logger_cfg: DictConfig, job: LogJob, hyperparameters: Mapping[str, Any], history: Path
+) -> int:
+    """Log a finished job into the loggers of `logger_cfg` as its training did: the
+    hyperparameters, then each row of its CSV `history` at its step. What they wrote is removed
+    if it fails, so that a rerun tries again. Returns the number of rows."""
+    rows = history_rows(history)
+    try:
+        loggers = build_loggers(logger_cfg, job)
+        for logger in loggers:
+            logger.log_hyperparams(dict(hyperparameters))
+            for step, metrics in rows:
+                logger.log_metrics(metrics, step=step)
+            logger.finalize("success")
+        finish_loggers(loggers)
+    except BaseException:
+        for name in logger_cfg:
+            path = job.log_dir / (WANDB_ID_FILE if name == "wandb" else name)
+            if path.is_dir():
+                shutil.rmtree(path, ignore_errors=True)
+            else:
+                path.unlink(missing_ok=True)
+        raise
+    return len(rows)

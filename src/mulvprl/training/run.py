@@ -15,6 +15,7 @@ from mulvprl.errors import MulvprlError
 from mulvprl.run_dir import LOCK_FILE, STAGE_DONE_FILE, discard_failed_start, read_json, run_lock
 from mulvprl.training.console import PhaseTimer
 from mulvprl.training.dagger import DaggerOptions, final_stage_dir, round_dir, train_dagger
+from mulvprl.training.run_checks import check_run_config
 from mulvprl.training.stages import train_stages
 
 log = logging.getLogger(__name__)
@@ -34,6 +35,7 @@ def train_run(
     options = dagger_options(cfg)
 
     def run() -> dict[str, Any]:
+        check_run_config(cfg)
         if options.rounds:
             return train_dagger(cfg, run_dir, options, timer)
         return train_stages(cfg, run_dir, timer)

@@ -10,7 +10,6 @@ from __future__ import annotations
 import copy
 import logging
 import math
-import shutil
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
@@ -35,15 +34,25 @@ from mulvprl.models import count_parameters, trainable_parameters
 from mulvprl.run_dir import (
     METRICS_FILE,
     STAGE_DONE_FILE,
+    checkpoint_config,
     checkpoint_step,
     read_json,
+    replacing_run,
     resumable_checkpoint,
     write_json_atomic,
 )
 from mulvprl.tasks import TESTING
 from mulvprl.training.calibration import calibrate_final
-from mulvprl.training.console import PhaseTimer, StageSummary
-from mulvprl.training.loggers import LogJob, build_loggers, finish_loggers, run_tags
+from mulvprl.training.console import PhaseTimer, StageSummary, log_validation
+from mulvprl.training.loggers import (
+    CSV_HISTORY,
+    LogJob,
+    build_loggers,
+    finish_loggers,
+    has_logged,
+    replay_history,
+    run_tags,
+)
 from mulvprl.training.sim_data import FlightValidationOptions, flight_validation
 
 log = logging.getLogger(__name__)
@@ -53,20 +62,40 @@ warnings.filterwarnings("ignore", message=r"Found \d+ module\(s\) in eval mode")
 warnings.filterwarnings("ignore", message=r"Checkpoint directory .* exists and is not empty")
 
 
-def finished_metrics(run_dir: Path, resume: bool, own: Sequence[Path]) -> dict[str, Any] | None:
-    """A finished run's metrics, or None to train: with `resume` false the run's `own` folders
-    and metrics.json are removed first (by the first process only)."""
+def finished_metrics(run_dir: Path, resume: bool) -> dict[str, Any] | None:
+    """A finished run's metrics, or None to train (always with `resume` false: the caller trains
+    it again inside `replacing_run`, which keeps the old run until the new one has finished)."""
     metrics_path = run_dir / METRICS_FILE
     if not resume:
-        if rank_zero_only.rank == 0:
-            for folder in own:
-                shutil.rmtree(folder, ignore_errors=True)
-            metrics_path.unlink(missing_ok=True)
         return None
     if metrics_path.is_file():
         log.info(f"Run already finished; results in {metrics_path} (resume=false to train again)")
         return read_json(metrics_path) or {}
     return None
+
+
+def log_to_new_loggers(cfg: DictConfig, run_dir: Path, label: str = "") -> None:
+    """Send a finished run to the configured loggers that have not logged it (`logger=wandb`
+    after a CSV run): each stage's CSV history, with the hyperparameters it was trained with."""
+    logger_cfg = cfg.get("logger") or {}
+    run_info = {"system": cfg.system, "data": cfg.data.name, "seed": cfg.seed}
+    for name in cfg.stages:
+        stage_dir = run_dir / name
+        new = [key for key in logger_cfg if not has_logged(key, stage_dir)]
+        last, history = stage_dir / "last.ckpt", stage_dir / CSV_HISTORY
+        if not new or not last.is_file():  # not trained here (a DAgger round's copied stage)
+            continue
+        if not history.is_file():
+            log.warning(
+                f"{stage_dir}: not logged to {', '.join(new)} and no {CSV_HISTORY} to send "
+                "them; resume=false trains the run again with these loggers"
+            )
+            continue
+        config = checkpoint_config(last) or OmegaConf.to_container(cfg, resolve=True)
+        job = LogJob(stage_dir, run_dir, label + name, name, run_info, tags=run_tags(config))
+        rows = replay_history(OmegaConf.masked_copy(logger_cfg, new), job, config, history)
+        sent = ", ".join(new)
+        log.info(f"Stage {label}{name}: its {rows} logged rows ({history}) sent to {sent}")
 
 
 def stage_trainer_config(cfg: DictConfig, stage_cfg: DictConfig) -> DictConfig:
@@ -110,8 +139,8 @@ def build_callbacks(
 
 
 def stable_best(best_model_path: str, stage_dir: Path) -> str:
-    """`<stage>/best.ckpt` (the same file as Lightning's `best-NNN.ckpt`, and a name that stays
-    valid when the best changes); `last.ckpt` for a stage without a best checkpoint."""
+    """`<stage>/best.ckpt` (BestCheckpoint's one file; in a stage of an older mulvprl, a hard link
+    to its `best-NNN.ckpt`); `last.ckpt` for a stage without a best checkpoint."""
     stable = stage_dir / BestCheckpoint.STABLE_NAME
     if best_model_path and stable.is_file():
         return str(stable)
@@ -133,13 +162,23 @@ def train_stages(
     """Fit every stage of `cfg.stages` in order, test the last one, write metrics.json. `label`
     prefixes the stage names in timings and logger runs (a DAgger round's `round1/`)."""
     timer = timer or PhaseTimer()
+    run_dir.mkdir(parents=True, exist_ok=True)
+    finished = finished_metrics(run_dir, cfg.resume)
+    if finished is not None:
+        if rank_zero_only.rank == 0:
+            log_to_new_loggers(cfg, run_dir, label)
+        return finished
+    if rank_zero_only.rank != 0:  # DDP: the first process keeps the run directory
+        return fit_and_test(cfg, run_dir, timer, label)
+    with replacing_run(run_dir, [*cfg.stages, METRICS_FILE], enabled=not cfg.resume):
+        return fit_and_test(cfg, run_dir, timer, label)
+
+
+def fit_and_test(cfg: DictConfig, run_dir: Path, timer: PhaseTimer, label: str) -> dict[str, Any]:
+    """`train_stages` once the run is to be trained: each stage fitted or resumed, the final
+    one tested (and calibrated with `calibrate_coll`), metrics.json written."""
     # Under DDP every process runs this function; only the first one writes run files.
     is_main = rank_zero_only.rank == 0
-    run_dir.mkdir(parents=True, exist_ok=True)
-    finished = finished_metrics(run_dir, cfg.resume, [run_dir / name for name in cfg.stages])
-    if finished is not None:
-        return finished
-
     if cfg.get("keep_freed_memory", False):
         keep_freed_memory()
     run_info = {"system": cfg.system, "data": cfg.data.name, "seed": cfg.seed}
@@ -207,6 +246,7 @@ def train_stages(
             if precompute is not None:
                 timer.phases.append((label + name, "  of which features", precompute))
             best[name] = stable_best(trainer.checkpoint_callback.best_model_path, stage_dir)
+            log_validation(label + name, record.metrics)
             if is_main:
                 done = {"best_checkpoint": best[name], "validation": record.metrics}
                 write_json_atomic(stage_dir / STAGE_DONE_FILE, done)
@@ -214,7 +254,10 @@ def train_stages(
             finish_loggers(trainer.loggers)
 
     with timer(label + final, "test"):
-        results = trainer.test(module, datamodule=datamodule, ckpt_path=best[final])[0]
+        # verbose=False: the app prints the results once, in its own table (mulvprl.apps.report).
+        (results,) = trainer.test(
+            module, datamodule=datamodule, ckpt_path=best[final], verbose=False
+        )
     finish_loggers(trainer.loggers)
     metrics = {
         **run_info,
@@ -228,8 +271,9 @@ def train_stages(
         with timer(label + final, "calibrate"):
             precision = cfg.trainer.get("precision") or "32-true"
             device = trainer.strategy.root_device
+            force = bool(cfg.get("calibrate_force", False))
             calibrated = calibrate_final(
-                best[final], datamodule, device, precision, cfg.system, cfg.data.name
+                best[final], datamodule, device, precision, cfg.system, cfg.data.name, force
             )
             metrics.update(calibrated)
     if is_main:
