@@ -1,5 +1,5 @@
-"""The held-out flight suite: its composition, its independence from every recorded dataset,
-and that its route worlds need steering yet are flyable."""
+"""The development flight suite (heldout): its composition, its independence (and the sealed
+suite's) from every recorded dataset, and that its route worlds need steering yet are flyable."""
 
 import dataclasses
 import hashlib
@@ -188,12 +188,16 @@ def _check_disjoint(scales: tuple[str, ...], seeds: range) -> None:
     suite = flight_suite()
     generated = {w.fingerprint for w in suite if w.name not in NAMED_WORLDS}
     named = {w.fingerprint for w in suite if w.name in NAMED_WORLDS}
-    assert len(generated) == 24 and len(named) == 4
+    sealed = {w.fingerprint for w in flight_suite("sealed")}
+    assert len(generated) == 24 and len(named) == 4 and len(sealed) == 60
+    assert not sealed & (generated | named)
     for scale in scales:
         for seed in seeds:
             splits = {s: set(f.values()) for s, f in dataset_fingerprints(scale, seed).items()}
             assert not (splits["training"] | splits["validation"]) & (generated | named)
             assert splits["testing"] == named, (scale, seed)
+            # the sealed suite is in no split at all: not even the recorded testing one
+            assert not set().union(*splits.values()) & sealed, (scale, seed)
 
 
 def test_no_small_dataset_contains_a_suite_world():

@@ -1,9 +1,11 @@
-"""The held-out flight suite: procedural worlds no recorded dataset contains, and the named ones.
+"""The flight suites: procedural worlds no recorded dataset contains, and the named ones.
 
-Every procedural world is drawn from its own child of one fixed 128-bit entropy, a stream the
-recorder never uses (it seeds `SeedSequence(seed)` with small integers), and each world is known
-by a fingerprint of its geometry, so disjointness from any dataset is a set check
-(`dataset_fingerprints`).
+`heldout` (alias `development`) is the development suite that levers are chosen on; `sealed` is
+the sealed test suite, flown once per final decision and recorded in its ledger
+(`mulvprl.ledger`). Every procedural world is drawn from its own child of a fixed 128-bit entropy
+per suite stream (SUITE_ENTROPY, SEALED_ENTROPY), streams the recorder never uses (it seeds
+`SeedSequence(seed)` with small integers), and each world is known by a fingerprint of its
+geometry, so disjointness from any dataset is a set check (`dataset_fingerprints`).
 """
 
 from __future__ import annotations
@@ -21,7 +23,10 @@ from mulvprl.sim.world import World
 from mulvprl.sim.worlds import ROUTE, generate_world, named_world
 
 ARRIVAL, EXPLORATION = "arrival", "exploration"
-SUITE_ENTROPY = 0xF4485AFBDF8BF70514FCB84A78AA8C6D
+SUITE_ENTROPY = 0xF4485AFBDF8BF70514FCB84A78AA8C6D  # the development suite's worlds
+SEALED_ENTROPY = 0x83667794312C02093FFB823E99E3166D  # the sealed suite's: secrets.randbits(128)
+SEALED = "sealed"  # flown once per final decision, each flight a line of the ledger
+_STREAMS = {"heldout": (SUITE_ENTROPY, ""), SEALED: (SEALED_ENTROPY, "sealed-")}  # entropy, prefix
 _GENERATED = (ROUTE, "rooms", "office")  # the index is the first spawn key of a world's stream
 _NAMED = {  # name: (kind, scoring)
     "corridor1": ("corridor", ARRIVAL),
@@ -32,14 +37,28 @@ _NAMED = {  # name: (kind, scoring)
 _SCORING = {ROUTE: ARRIVAL, "rooms": EXPLORATION, "office": EXPLORATION}
 _CONTENTS: dict[str, tuple[tuple[str, int] | str, ...]] = {  # (kind, index) or a named world
     "heldout": (
-        *((ROUTE, i) for i in range(14)),
-        *(("rooms", i) for i in range(6)),
-        *(("office", i) for i in range(4)),
+        *(("heldout", ROUTE, i) for i in range(14)),
+        *(("heldout", "rooms", i) for i in range(6)),
+        *(("heldout", "office", i) for i in range(4)),
         *_NAMED,
     ),
-    "heldout_small": ((ROUTE, 0), (ROUTE, 1), ("rooms", 0), ("office", 0), "corridor1"),
+    "heldout_small": (
+        ("heldout", ROUTE, 0),
+        ("heldout", ROUTE, 1),
+        ("heldout", "rooms", 0),
+        ("heldout", "office", 0),
+        "corridor1",
+    ),
+    # no named world: they are the recorded testing split's
+    SEALED: (
+        *((SEALED, ROUTE, i) for i in range(30)),
+        *((SEALED, "rooms", i) for i in range(14)),
+        *((SEALED, "office", i) for i in range(16)),
+    ),
 }
-SUITES: tuple[str, ...] = tuple(_CONTENTS)
+# another name for a suite: the same worlds, manifest, run data and scores as the suite's own
+ALIASES = {"development": "heldout"}
+SUITES: tuple[str, ...] = (*_CONTENTS, *ALIASES)
 
 
 @dataclass(frozen=True)
@@ -71,9 +90,10 @@ def geometry_fingerprint(world: World) -> str:
 
 
 @cache
-def _generated(kind: str, index: int) -> SuiteWorld:
-    seq = np.random.SeedSequence(SUITE_ENTROPY, spawn_key=(_GENERATED.index(kind), index))
-    world = generate_world(np.random.default_rng(seq), kind, name=f"{kind}{index:02d}")
+def _generated(stream: str, kind: str, index: int) -> SuiteWorld:
+    entropy, prefix = _STREAMS[stream]
+    seq = np.random.SeedSequence(entropy, spawn_key=(_GENERATED.index(kind), index))
+    world = generate_world(np.random.default_rng(seq), kind, name=f"{prefix}{kind}{index:02d}")
     return SuiteWorld(world, kind, _SCORING[kind], geometry_fingerprint(world))
 
 
@@ -84,12 +104,18 @@ def _named(name: str) -> SuiteWorld:
     return SuiteWorld(world, kind, scoring, geometry_fingerprint(world))
 
 
-def flight_suite(name: str = "heldout") -> tuple[SuiteWorld, ...]:
-    """The worlds of suite `name`, the same on every call and machine; a world in two suites is
-    the same world (heldout_small is part of heldout)."""
-    if name not in _CONTENTS:
+def suite_name(name: str) -> str:
+    """The suite that `name` flies: itself, or the suite it is an alias of (development:
+    heldout), the name that manifests, metrics and mulvprl-compare know it by."""
+    if name not in SUITES:
         raise MulvprlError(f"suite={name!r}: expected one of {', '.join(SUITES)}")
-    return _suite(name)
+    return ALIASES.get(name, name)
+
+
+def flight_suite(name: str = "heldout") -> tuple[SuiteWorld, ...]:
+    """The worlds of suite `name` (or of the suite it is an alias of), the same on every call and
+    machine; a world in two suites is the same world (heldout_small is part of heldout)."""
+    return _suite(suite_name(name))
 
 
 @cache
