@@ -22,7 +22,12 @@ from mulvprl.resolvers import eval_dir
 from mulvprl.training.run_checks import check_run_config
 
 REPO = Path(__file__).resolve().parents[2]
-ENV = {**os.environ, "OMP_NUM_THREADS": "1"}
+# Without the variables of a `make test` that runs these tests: a sub-make would print its
+# "Entering directory" lines.
+ENV = {
+    **{k: v for k, v in os.environ.items() if k not in ("MAKEFLAGS", "MAKELEVEL", "MFLAGS")},
+    "OMP_NUM_THREADS": "1",
+}
 
 
 def test_a_stage_without_epochs_names_the_stage_key() -> None:
@@ -115,7 +120,7 @@ def test_a_failed_video_leaves_no_folder(tmp_path: Path) -> None:
 
 def test_make_clean_outputs_removes_datasets_and_caches_only() -> None:
     result = subprocess.run(
-        ["make", "-n", "clean-outputs", "OUTPUTS=/x/outputs"],
+        ["make", "--no-print-directory", "-n", "clean-outputs", "OUTPUTS=/x/outputs"],
         cwd=REPO,
         capture_output=True,
         text=True,
@@ -132,7 +137,7 @@ def test_make_clean_checkpoints_keeps_best_and_last(tmp_path: Path) -> None:
     for name in ("best.ckpt", "last.ckpt", "best-003.ckpt", "hpc_ckpt_2.ckpt", "done.json"):
         (stage / name).write_text("x")
     result = subprocess.run(
-        ["make", "-s", "-f", str(REPO / "Makefile"), "clean-checkpoints"],
+        ["make", "--no-print-directory", "-s", "-f", str(REPO / "Makefile"), "clean-checkpoints"],
         cwd=tmp_path,
         capture_output=True,
         text=True,
