@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 from shared import TINY_SIZE
 
-from mulvprl.apps.paper import SYSTEMS, parse_args, protocol_of
+from mulvprl.apps.paper import SYSTEMS, TABLE7_DOC, parse_args, protocol_of
 from mulvprl.compare import find_runs, load_run
 from mulvprl.compare.frames import predictions_file
 from mulvprl.compare.protocol import data_choice, flight_sessions, train_commands, training_threads
@@ -179,3 +179,15 @@ def test_fly_flies_every_run_lends_mulvprls_collision_head_and_writes_table7(
     assert {p: p.stat().st_mtime_ns for p in flights.rglob("metrics.json")} == stamps
     # the rerun flew nothing, so the table still names the session that flew
     assert doc.read_text().split(BEGIN)[1].split(END)[0] == section
+
+
+def test_fly_rewrites_the_checkouts_table7_document_only_where_it_exists(
+    tmp_path: Path, monkeypatch
+) -> None:
+    repo = Path(__file__).resolve().parents[2]
+    monkeypatch.chdir(repo)
+    assert protocol_of(*parse_args(["--fly"])).flying.doc == TABLE7_DOC
+    monkeypatch.chdir(tmp_path)  # run outside a checkout: OUT/table7.md alone holds it
+    assert protocol_of(*parse_args(["--fly"])).flying.doc is None
+    named = tmp_path / "mine.md"
+    assert protocol_of(*parse_args(["--fly", "--flight-doc", str(named)])).flying.doc == named

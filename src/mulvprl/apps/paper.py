@@ -91,7 +91,7 @@ def parse_args(argv: list[str] | None = None) -> tuple[argparse.Namespace, list[
         "--flight-doc",
         type=Path,
         help="the document whose marked section --fly rewrites (default: "
-        f"{TABLE7_DOC} on data=sim, none otherwise)",
+        f"{TABLE7_DOC} on data=sim where it exists, as in a checkout; none otherwise)",
     )
     parser.add_argument("--dry-run", action="store_true", help="print the commands, run nothing")
     return parser.parse_known_args(argv)
@@ -108,7 +108,9 @@ def protocol_of(args: argparse.Namespace, overrides: list[str]) -> PaperProtocol
     data = data_choice(overrides)
     flying = None
     if args.fly:
-        doc = args.flight_doc or (TABLE7_DOC if data == "sim" else None)
+        # The default is the checkout's document: run elsewhere, OUT/table7.md alone holds it.
+        default = TABLE7_DOC if data == "sim" and TABLE7_DOC.is_file() else None
+        doc = args.flight_doc or default
         flying = Flying(args.suite, tuple(args.flight_seeds), args.fly_jobs, doc)
     return PaperProtocol(
         systems=tuple(args.systems),
