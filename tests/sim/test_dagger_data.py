@@ -156,6 +156,20 @@ def test_a_round_keeps_the_previous_dataset_and_adds_its_experiments(
     assert not (two / TRAINING / "dagger2_steer001").is_symlink()
 
 
+def test_a_round_written_through_a_linked_output_folder_links_its_dataset(
+    tiny_sim_root: Path, visits, tmp_path: Path
+) -> None:
+    real = tmp_path / "disk" / "mulvprl" / "outputs"
+    real.mkdir(parents=True)
+    (tmp_path / "outputs").symlink_to(real)  # e.g. outputs/ on another disk, at another depth
+    out = tmp_path / "outputs" / "runs" / "round1" / "data"
+    write_round(out, tiny_sim_root, visits[:1], 1, CAMERA, seed=0)
+    for split in SPLITS[1:]:
+        assert (out / split).is_dir()
+        assert (out / split).resolve() == (tiny_sim_root / split).resolve()
+    assert all((out / TRAINING / t.name).is_dir() for t in read_split(tiny_sim_root, TRAINING))
+
+
 def test_short_flights_are_left_out_and_bad_rounds_refused(visits, tmp_path: Path) -> None:
     base = tmp_path / "base"
     for split in SPLITS:

@@ -204,5 +204,6 @@ def recorded_worlds(root: Path, split: str = TRAINING) -> set[str]:
 
 
 def _link(target: Path, link: Path) -> None:
-    """A relative symbolic link, so a moved output folder keeps its datasets whole."""
-    link.symlink_to(os.path.relpath(target, link.parent), target_is_directory=True)
+    """A relative symbolic link, so a moved output folder keeps its datasets whole; relative to the
+    link's real folder, as the kernel reads it (the output folder may be reached by a link)."""
+    link.symlink_to(os.path.relpath(target, link.parent.resolve()), target_is_directory=True)
