@@ -9,11 +9,10 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from hydra import compose, initialize_config_module
-from hydra.core.hydra_config import HydraConfig
-from omegaconf import DictConfig, open_dict
+from omegaconf import DictConfig
 
-import mulvprl.apps  # noqa: F401  (registers the config resolvers)
+import mulvprl.apps  # noqa: F401  (registers the config resolvers and schemas)
+from mulvprl.conf import compose
 
 TINY_SIZE = (64, 48)  # width, height of the tiny simulator dataset
 
@@ -25,14 +24,7 @@ def compose_app(name: str, *overrides: str) -> DictConfig:
     system's name, resolves), and `system` is resolved now: a later composition replaces that
     global node.
     """
-    with initialize_config_module(version_base="1.3", config_module="mulvprl.conf"):
-        cfg = compose(name, overrides=list(overrides), return_hydra_config=True)
-    HydraConfig.instance().set_config(cfg)
-    with open_dict(cfg):
-        del cfg["hydra"]
-        if "system" in cfg:
-            cfg.system = cfg.system
-    return cfg
+    return compose(name, overrides)
 
 
 def compose_config(*overrides: str) -> DictConfig:
