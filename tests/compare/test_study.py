@@ -19,7 +19,7 @@ from scipy import stats
 from shared import TINY_SIZE
 from statsmodels.stats.multitest import multipletests
 
-from mulvprl.apps.study import parse_args, paths_of
+from mulvprl.apps.study import main, parse_args, paths_of
 from mulvprl.compare.documents import (
     begin_marker,
     check_documents,
@@ -62,7 +62,7 @@ def study_file(folder: Path, arms: dict | None = None, **changes) -> Path:
         "arms": ARMS if arms is None else arms,
         **changes,
     }
-    path = folder / "screen.yaml"
+    path = folder / f"{data['name']}.yaml"
     folder.mkdir(parents=True, exist_ok=True)
     path.write_text(yaml.safe_dump(data, sort_keys=False, allow_unicode=True))
     return path
@@ -375,6 +375,91 @@ def test_an_arm_changed_after_its_results_is_refused(
         run_study(changed, paths, "mulvprl-study", 1, FakeTrainer(), FakeFlyer())
     grown = load_study(study_file(tmp_path / "conf" / "study", {**ARMS, "E": {"train": ["x=1"]}}))
     run_study(grown, paths, "mulvprl-study", 1, FakeTrainer(), FakeFlyer(), seeds=[0])  # new arm
+
+
+def reusing_study(root: Path, arm: dict, **changes) -> Path:
+    """Study "next" beside the checkout's "screen": arm A as given, and a new arm D."""
+    arms = {"A": arm, "D": {"train": ["experiment=mulvprl_categorical", "x=1"]}}
+    data = {"name": "next", "seeds": [0, 1, 2], **changes}
+    return study_file(root / "conf" / "next", arms, **data)
+
+
+def test_an_arm_reused_from_another_study_is_copied_not_run_again(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    path, paths = checkout(tmp_path)
+    run_study(load_study(path), paths, "mulvprl-study", 1, FakeTrainer(), FakeFlyer(), [0, 1])
+    reusing = load_study(reusing_study(tmp_path, {**ARMS["A"], "reuse": "screen"}))
+    store = tmp_path / "results" / "studies" / "next"
+    here = StudyPaths(tmp_path / "outputs" / "studies" / "next", store, tmp_path / "next.md")
+    capsys.readouterr()
+    main(["--dry-run", str(reusing.path)])  # copies nothing
+    plan = capsys.readouterr().out.splitlines()
+    assert [line[:7].strip() for line in plan[:4]] == ["no need", "reuse", "to do", "to do"]
+    assert not store.exists()
+    trainer, flyer = FakeTrainer(), FakeFlyer()
+    run_study(reusing, here, "mulvprl-study", 1, trainer, flyer)
+    # screen flew A at seeds 0 and 1: only seed 2's A, and the new arm, are run
+    assert trainer.trained == [("D", 0), ("D", 1), ("A", 2), ("D", 2)]
+    assert flyer.flown == [("D", 0), ("D", 1), ("A", 2), ("D", 2)]
+    for seed in (0, 1):
+        for part in ("flights.jsonl", "manifest.json", "metrics.json"):
+            mine = store / "flights" / "A" / f"seed={seed}" / part
+            assert (
+                mine.read_bytes()
+                == (paths.store / "flights" / "A" / f"seed={seed}" / part).read_bytes()
+            )
+        assert (
+            store / "training" / "A" / "runs" / "mulvprl" / f"seed={seed}" / "metrics.json"
+        ).is_file()
+    assert not (store / "flights" / "A" / "seed=2" / "reused.json").exists()
+    table = study_table(store)
+    assert "A's seed(s) 0, 1: reused from study `screen`" in table
+    assert "| A | 3 | 0, 1, 2 |" in table
+    # a later session finds them stored and copies nothing again
+    trainer, flyer = FakeTrainer(), FakeFlyer()
+    run_study(reusing, here, "mulvprl-study", 1, trainer, flyer)
+    assert trainer.trained == flyer.flown == []
+
+
+@pytest.mark.parametrize(
+    ("arm", "changes", "message"),
+    [
+        ({"train": ["experiment=mulvprl"], "fly": ["v=1"]}, {}, r"screen has no arm A with this"),
+        ({"train": ["experiment=mulvprl_enc"]}, {}, r"screen has no arm A with this one's train"),
+        ({"train": ["experiment=mulvprl"]}, {"suite": "heldout"}, r"screen flew the heldout_small"),
+        (
+            {"train": ["experiment=mulvprl"]},
+            {"flight_seeds": [1]},
+            r"screen flew the heldout_small suite at flight seeds \[0\], this study the "
+            r"heldout_small suite at \[1\]",
+        ),
+        (
+            {"train": ["experiment=mulvprl"]},
+            {"suite": "sealed", "decision": "d"},
+            r"the sealed suite's flights are flown for one",
+        ),
+        (
+            {"train": ["experiment=mulvprl"], "reuse": "next"},
+            {},
+            r"expected another study than this one",
+        ),
+        ({"train": ["experiment=mulvprl"], "reuse": "gone"}, {}, r"no stored study gone \("),
+    ],
+)
+def test_a_reused_arm_must_be_the_same_arm_on_the_same_suite(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, arm: dict, changes: dict, message: str
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    path, paths = checkout(tmp_path)
+    run_study(load_study(path), paths, "mulvprl-study", 1, FakeTrainer(), FakeFlyer(), [0])
+    reusing = load_study(reusing_study(tmp_path, {"reuse": "screen", **arm}, **changes))
+    here = StudyPaths(
+        tmp_path / "out", tmp_path / "results" / "studies" / "next", tmp_path / "n.md"
+    )
+    with pytest.raises(MulvprlError, match=r"next\.yaml: arms\.A\.reuse: " + message):
+        run_study(reusing, here, "mulvprl-study", 1, FakeTrainer(), FakeFlyer())
 
 
 # --- the table --------------------------------------------------------------------------------

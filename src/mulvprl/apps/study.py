@@ -19,13 +19,16 @@ from pathlib import Path
 from mulvprl.apps.user_errors import exit_on_user_error
 from mulvprl.compare.store import RESULTS_DIR
 from mulvprl.compare.study import (
+    Flight,
     StudyPaths,
     SubprocessTrainer,
     SuiteFlyer,
     describe,
     pending,
     plan_study,
+    reusable,
     run_study,
+    stored_flight,
 )
 from mulvprl.compare.study_file import DOCS, STUDIES, load_study
 from mulvprl.conf import compose
@@ -73,9 +76,16 @@ def run(argv: list[str] | None = None) -> None:
     paths = paths_of(args, study.name)
     if args.dry_run:
         steps = plan_study(study, paths.out, args.seeds)
-        todo = pending(steps, paths.store)
+        reused = reusable(study, paths.store, args.seeds)
+        todo = pending(steps, paths.store, reused)
         for step in steps:
-            print(("to do  " if step in todo else "done   ") + describe(step, paths.out))
+            if step in todo:
+                state = "to do  "
+            elif isinstance(step, Flight):
+                state = "reuse  " if stored_flight(step, paths.store) in reused else "done   "
+            else:
+                state = "done   " if step.done() else "no need"
+            print(f"{state} {describe(step, paths.out)}")
         return
     command_line = " ".join(["mulvprl-study", *(argv if argv is not None else sys.argv[1:])])
     trainer, flyer = SubprocessTrainer(args.threads), SuiteFlyer(compose, args.threads)

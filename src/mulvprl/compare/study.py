@@ -5,10 +5,14 @@ every arm at its first seeds: for each seed, each distinct training once (arms w
 `train` share it) in its run folder OUT/runs/<arm>/seed=<s>, by a `mulvprl-train` subprocess that
 resumes an unfinished run, then each arm's suite flight into OUT/flights/<arm>/seed=<s>, in this
 process. A step that is done, in OUT or in the store, is skipped, so a study goes on across
-sessions and machines. The store (results/studies/<name>/ in a checkout) keeps the study file,
-the training runs' and flights' small outputs (compare/store.py) and the record of sessions; the
-arms' table (compare/study_table.py) is rendered from it alone, into docs/experiments/<name>.md,
-whose head the first run writes and whose table `mulvprl-results` rewrites.
+sessions and machines. An arm that names `reuse: OTHER` takes OTHER's stored flights and training
+records of the same arm, where OTHER defines it identically on the same suite and flight seeds,
+instead of running them again: a new arm is compared with a reference that is not retrained.
+
+The store (results/studies/<name>/ in a checkout) keeps the study file, the training runs' and
+flights' small outputs (compare/store.py) and the record of sessions; the arms' table
+(compare/study_table.py) is rendered from it alone, into docs/experiments/<name>.md, whose head
+the first run writes and whose table `mulvprl-results` rewrites.
 """
 
 from __future__ import annotations
@@ -18,7 +22,7 @@ import shutil
 import subprocess
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Collection, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -31,8 +35,10 @@ from mulvprl.compare.runs import FINISHED, Run, load_run
 from mulvprl.compare.store import collect_flights, collect_runs
 from mulvprl.compare.study_file import (
     RECORD_FILE,
+    REUSED_FILE,
     STUDIES,
     STUDY_FILE,
+    Arm,
     Study,
     block_name,
     check_design,
@@ -42,6 +48,7 @@ from mulvprl.compare.study_table import study_table
 from mulvprl.control.flight_settings import command_line_keys
 from mulvprl.errors import MulvprlError
 from mulvprl.run_dir import METRICS_FILE, read_json, write_json_atomic
+from mulvprl.sim.suite import SEALED, suite_name
 
 Compose = Callable[[str, Sequence[str]], DictConfig]
 
@@ -113,10 +120,11 @@ def plan_study(study: Study, out: Path, seeds: Sequence[int] | None = None) -> l
     return steps
 
 
-def pending(steps: Sequence[Step], store: Path) -> list[Step]:
-    """The steps still to run: a flight not in OUT nor in the store, and the training of a run
-    that one of them flies and that has not finished."""
-    flights = [s for s in steps if isinstance(s, Flight) and not _flown(s, store)]
+def pending(steps: Sequence[Step], store: Path, reused: Collection[Path] = ()) -> list[Step]:
+    """The steps still to run: a flight not in OUT nor in the store (nor among the store's
+    folders `reused` will copy), and the training of a run that one of them flies and that has
+    not finished."""
+    flights = [s for s in steps if isinstance(s, Flight) and not _flown(s, store, reused)]
     needed = {f.run for f in flights}
     return [
         s
@@ -126,9 +134,17 @@ def pending(steps: Sequence[Step], store: Path) -> list[Step]:
     ]
 
 
-def _flown(flight: Flight, store: Path) -> bool:
-    stored = store / "flights" / flight.arm / f"seed={flight.seed}"
-    return (flight.folder / METRICS_FILE).is_file() or (stored / METRICS_FILE).is_file()
+def _flown(flight: Flight, store: Path, reused: Collection[Path] = ()) -> bool:
+    stored = stored_flight(flight, store)
+    return (
+        (flight.folder / METRICS_FILE).is_file()
+        or (stored / METRICS_FILE).is_file()
+        or stored in reused
+    )
+
+
+def stored_flight(flight: Flight, store: Path) -> Path:
+    return store / "flights" / flight.arm / f"seed={flight.seed}"
 
 
 def describe(step: Step, out: Path) -> str:
@@ -138,6 +154,74 @@ def describe(step: Step, out: Path) -> str:
     run = step.run.relative_to(out) if step.run.is_relative_to(out) else step.run
     fly = " ".join(step.fly_overrides())
     return f"seed {step.seed}: fly {step.arm}: mulvprl-fly {fly} (ckpt: the final one of {run})"
+
+
+# --- results reused from another study ---------------------------------------------------------
+
+
+def reusable(study: Study, store: Path, seeds: Sequence[int] | None = None) -> dict[Path, Path]:
+    """{destination in `store`: source} of the copies `reuse_stored` makes: for each arm with
+    `reuse: OTHER`, OTHER's stored flight of the arm at each of this study's seeds where `store`
+    has none, and the training records of the checkpoints it flies. OTHER's store is the sibling
+    STORE/../OTHER; it must define the arm identically (its fly overrides and the train
+    overrides of the checkpoints it flies) on the same suite and flight seeds, else a
+    MulvprlError names the key."""
+    copies: dict[Path, Path] = {}
+    for arm in study.arms:
+        if arm.reuse is None:
+            continue
+        other, other_store = _reused_study(study, arm, store.parent / arm.reuse)
+        key, other_key = study.training(arm), other.training(other.arm(arm.name))
+        for seed in study.seeds if seeds is None else seeds:
+            flight = other_store / "flights" / arm.name / f"seed={seed}"
+            dest = store / "flights" / arm.name / f"seed={seed}"
+            if not (flight / METRICS_FILE).is_file() or dest.exists():
+                continue
+            runs = other_store / "training" / other_key / "runs"
+            for run in sorted(runs.glob(f"*/seed={seed}")):
+                target = store / "training" / key / "runs" / run.parent.name / run.name
+                if not target.exists():
+                    copies[target] = run
+            copies[dest] = flight
+    return copies
+
+
+def reuse_stored(study: Study, store: Path, seeds: Sequence[int] | None = None) -> list[Path]:
+    """Make `reusable`'s copies; the flights copied, each with a REUSED_FILE naming its study."""
+    flights = []
+    for dest, source in reusable(study, store, seeds).items():
+        shutil.copytree(source, dest)
+        if dest.is_relative_to(store / "flights"):
+            write_json_atomic(dest / REUSED_FILE, {"study": source.parents[2].name})
+            flights.append(dest)
+    return flights
+
+
+def _reused_study(study: Study, arm: Arm, other_store: Path) -> tuple[Study, Path]:
+    where = f"{study.path}: arms.{arm.name}.reuse"
+    if arm.reuse == study.name:
+        raise MulvprlError(f"{where}: expected another study than this one ({study.name})")
+    if not (other_store / STUDY_FILE).is_file():
+        raise MulvprlError(f"{where}: no stored study {arm.reuse} ({other_store / STUDY_FILE})")
+    other = load_study(other_store / STUDY_FILE)
+    if suite_name(study.suite) == SEALED:
+        raise MulvprlError(f"{where}: the sealed suite's flights are flown for one decision each")
+    if (suite_name(other.suite), other.flight_seeds) != (
+        suite_name(study.suite),
+        study.flight_seeds,
+    ):
+        raise MulvprlError(
+            f"{where}: {other.name} flew the {other.suite} suite at flight seeds "
+            f"{list(other.flight_seeds)}, this study the {study.suite} suite at "
+            f"{list(study.flight_seeds)}"
+        )
+    mine = study.arm(study.training(arm)).train
+    theirs = next((a for a in other.arms if a.name == arm.name), None)
+    if theirs is None or (theirs.fly, other.arm(other.training(theirs)).train) != (arm.fly, mine):
+        raise MulvprlError(
+            f"{where}: {other.name} has no arm {arm.name} with this one's train and fly overrides"
+        )
+    return other, other_store
 
 
 # --- running it -------------------------------------------------------------------------------
@@ -211,6 +295,7 @@ def run_study(
     for previous in (paths.store / STUDY_FILE, paths.out / STUDY_FILE):
         if previous.is_file():
             check_design(study, load_study(previous))
+    reuse_stored(study, paths.store, seeds)
     steps = plan_study(study, paths.out, seeds)
     todo = pending(steps, paths.store)
     paths.out.mkdir(parents=True, exist_ok=True)

@@ -2,7 +2,8 @@
 
 It names a flight suite, its flight seeds, the training seeds and the arms: each arm's
 mulvprl-train overrides (`train`), or another arm's checkpoint (`checkpoint_of`), and its
-mulvprl-fly overrides (`fly`). One arm is the reference; at most MAX_CONFIRMATORY comparisons
+mulvprl-fly overrides (`fly`); an arm may `reuse` another stored study's results of the same arm
+(compare/study.py). One arm is the reference; at most MAX_CONFIRMATORY comparisons
 with it are declared confirmatory in the file, before the runs, and the others are exploratory.
 A mistake in the file is one line naming the file and the key.
 """
@@ -24,6 +25,7 @@ from mulvprl.sim import suite as suites
 STUDIES = RESULTS_DIR / "studies"  # below a checkout's root: one store per study
 DOCS = Path("docs") / "experiments"  # <name>.md: the study's entry in the experiments log
 STUDY_FILE, RECORD_FILE = "study.yaml", "study.json"  # the store's copy of the file; sessions
+REUSED_FILE = "reused.json"  # in a stored flight another study made: {"study": its name}
 MAX_CONFIRMATORY = 4
 KEYS = ("name", "suite", "flight_seeds", "seeds", "reference", "confirmatory", "arms")
 # decision: suite: sealed only, what its flights are for, in the ledger; metric: what the
@@ -36,7 +38,7 @@ METRICS = {
     "offices": (("office",), None),
     "routes": (("route",), None),
 }
-ARM_KEYS = ("about", "train", "fly", "checkpoint_of")
+ARM_KEYS = ("about", "train", "fly", "checkpoint_of", "reuse")
 # Overrides the study sets itself, per seed and step: an arm may not
 STUDY_TRAIN = ("seed", "hydra")
 STUDY_FLY = ("ckpt", "suite", "flight_seeds", "threads", "hydra")
@@ -52,9 +54,10 @@ class Arm:
     fly: tuple[str, ...]  # mulvprl-fly overrides
     checkpoint_of: str | None = None
     about: str = ""
+    reuse: str | None = None  # a stored study whose results of this arm count as this one's
 
     def design(self) -> tuple[Any, ...]:
-        """What the arm's results depend on (not its description)."""
+        """What the arm's results depend on (not its description, nor where they were made)."""
         return self.train, self.fly, self.checkpoint_of
 
 
@@ -180,9 +183,12 @@ def _arm(name: str, data: Any, fail: Callable[[str, str], MulvprlError]) -> Arm:
     lender = fields.get("checkpoint_of")
     if lender is not None and not isinstance(lender, str):
         raise fail(f"{where}.checkpoint_of", f"expected an arm's name, got {lender!r}")
+    reuse = fields.get("reuse")
+    if reuse is not None:
+        _name(reuse, f"{where}.reuse", fail)
     train = _overrides(fields.get("train", []), f"{where}.train", STUDY_TRAIN, fail)
     fly = _overrides(fields.get("fly", []), f"{where}.fly", STUDY_FLY, fail)
-    return Arm(name, train, fly, lender, about.strip())
+    return Arm(name, train, fly, lender, about.strip(), reuse)
 
 
 def _mapping(value: Any, key: str, fail) -> Mapping[str, Any]:

@@ -20,7 +20,14 @@ import numpy as np
 from mulvprl.compare.flight_stats import SeedValues, arms_under_test, compare_procedures
 from mulvprl.compare.stats import SeedTest, holm
 from mulvprl.compare.store import stored_flights
-from mulvprl.compare.study_file import METRICS, RECORD_FILE, STUDY_FILE, Study, load_study
+from mulvprl.compare.study_file import (
+    METRICS,
+    RECORD_FILE,
+    REUSED_FILE,
+    STUDY_FILE,
+    Study,
+    load_study,
+)
 from mulvprl.compare.table7 import (
     ALPHA,
     POWER,
@@ -259,6 +266,21 @@ def _method(study: Study, store: Path, hashes: Sequence[str], flown: Sequence[in
             if record["sessions"]
             else ""
         )
+        + _reused(store)
+    )
+
+
+def _reused(store: Path) -> str:
+    """Which arms' flights (and their training records) another study made, at which seeds."""
+    taken: dict[tuple[str, str], list[int]] = {}
+    for path in sorted((store / "flights").glob(f"*/seed=*/{REUSED_FILE}")):
+        arm, seed = path.parent.parent.name, int(path.parent.name.removeprefix("seed="))
+        study = str((read_json(path) or {}).get("study", "?"))
+        taken.setdefault((arm, study), []).append(seed)
+    return "".join(
+        f" {arm}'s seed(s) {_listed(sorted(seeds))}: reused from study `{study}` (its record "
+        f"says how they were made)."
+        for (arm, study), seeds in sorted(taken.items())
     )
 
 
