@@ -34,6 +34,7 @@ from mulvprl.compare.study import (
     SuiteFlyer,
     Training,
     plan_study,
+    reusable,
     run_study,
 )
 from mulvprl.compare.study_file import RECORD_FILE, STUDY_FILE, check_design, load_study
@@ -98,6 +99,15 @@ def test_the_confirmation_and_the_seal_are_declared_as_issue_26_asks() -> None:
     # the seal: the sealed suite, for its decision, at training seeds no earlier study used
     assert seal.suite == "sealed" and seal.decision and seal.confirmatory == ("N",)
     assert seal.seeds == tuple(range(10, 20))
+
+
+def test_the_last_epoch_screen_reuses_the_confirmations_arms_as_they_were_declared() -> None:
+    last = load_study(REPO / "conf" / "study" / "explore_last.yaml")
+    assert [a.name for a in last.arms if a.reuse == "explore_confirm"] == ["N", "A"]
+    assert last.arm("N_last").train == (*last.arm("N").train, "stages.contrastive.monitor=null")
+    assert last.reference == "N" and last.confirmatory == () and last.seeds == tuple(range(10))
+    # the committed confirmation defines N and A the same way on the same suite: no error
+    reusable(last, REPO / "results" / "studies" / last.name, seeds=[0])
 
 
 @pytest.mark.parametrize(
