@@ -58,9 +58,13 @@ from mulvprl.training.sim_data import FlightValidationOptions, flight_validation
 
 log = logging.getLogger(__name__)
 # Expected here, so not worth a user's attention: stage II keeps its frozen backbone in eval mode
-# on purpose, and the best and the last checkpoint share the stage folder.
+# on purpose, the best and the last checkpoint share the stage folder, and a run resumed from a
+# mid-epoch last.ckpt is exact although its DataLoader has no state_dict: the DataModule's batch
+# sampler orders batches by (seed, epoch) and skips those already consumed
+# (tests/app/test_train.py: test_resume_after_crash_matches_uninterrupted_run).
 warnings.filterwarnings("ignore", message=r"Found \d+ module\(s\) in eval mode")
 warnings.filterwarnings("ignore", message=r"Checkpoint directory .* exists and is not empty")
+warnings.filterwarnings("ignore", message=r"You're resuming from a checkpoint that ended before")
 
 
 def finished_metrics(run_dir: Path, resume: bool) -> dict[str, Any] | None:
