@@ -38,7 +38,12 @@ from mulvprl.compare.study import (
     run_study,
 )
 from mulvprl.compare.study_file import RECORD_FILE, STUDY_FILE, check_design, load_study
-from mulvprl.compare.study_table import compare_arms, stored_arm_flights, study_table
+from mulvprl.compare.study_table import (
+    compare_arms,
+    kept_validation,
+    stored_arm_flights,
+    study_table,
+)
 from mulvprl.conf import compose
 from mulvprl.errors import MulvprlError
 
@@ -531,6 +536,39 @@ def test_comparisons_pair_what_shares_a_checkpoint_and_welch_the_rest(tmp_path: 
     ) in text
     assert "| C − A | confirmatory | Welch t | -0.20 [" in text
     assert "| n = 3 + 3 training seeds |" in text and "Not flown yet" not in text
+
+
+def test_each_seed_is_shown_beside_its_false_alarms_and_the_stage_i_epoch_it_kept(
+    tmp_path: Path,
+) -> None:
+    store = stored_study(tmp_path)
+    run = store / "training" / "A" / "runs" / "mulvprl" / "seed=1"
+    (run / ".hydra").mkdir()
+    stages = {"contrastive": {"monitor": "val/loss"}, "head": {"monitor": "val/loss"}}
+    (run / ".hydra" / "config.yaml").write_text(yaml.safe_dump({"stages": stages}))
+    curves = ["stage,step,metric,value"]
+    curves += [f"contrastive,{10 * i},val/loss,{v}" for i, v in enumerate((3.1, 2.8, 2.9), 1)]
+    curves += ["head,5,val/loss,0.4"]
+    (run / "curves.csv").write_text("\n".join(curves) + "\n")
+    lines = study_table(store).splitlines()
+    header = lines.index(next(line for line in lines if line.startswith("| training seed |")))
+    assert lines[header] == (
+        "| training seed | A | B | C | A: free-view false alarms | A: first stage kept "
+        "validation | C: free-view false alarms | C: first stage kept validation |"
+    )
+    # seed 1: A 7, B 7, C 5 of the 10 flights; A's checkpoint kept stage I's 2nd validation
+    assert lines[header + 3] == "| 1 | 0.70 | 0.70 | 0.50 | 0.430 | 2 of 3 | 0.000 | ? |"
+    assert lines[header + 2].startswith("| 0 | 0.60 | 0.80 | 0.30 | 0.000 | ? |")
+    assert kept_validation(run) == "2 of 3"
+    stages["contrastive"] = {"monitor": "val/loss", "mode": "max"}
+    (run / ".hydra" / "config.yaml").write_text(yaml.safe_dump({"stages": stages}))
+    assert kept_validation(run) == "1 of 3"
+    stages["contrastive"] = {"monitor": None}
+    (run / ".hydra" / "config.yaml").write_text(yaml.safe_dump({"stages": stages}))
+    assert kept_validation(run) == "last of 3"
+    stages["contrastive"] = {"monitor": "val/flight_progress"}
+    (run / ".hydra" / "config.yaml").write_text(yaml.safe_dump({"stages": stages}))
+    assert kept_validation(run) == "?"
 
 
 def test_a_study_may_test_the_exploration_worlds_instead(tmp_path: Path) -> None:

@@ -9,6 +9,7 @@ Holm-adjusted over the study's comparisons, with the minimal detectable differen
 
 from __future__ import annotations
 
+import csv
 import math
 import statistics
 from collections.abc import Mapping, Sequence
@@ -16,10 +17,12 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from mulvprl.compare.flight_stats import SeedValues, arms_under_test, compare_procedures
+from mulvprl.compare.runs import CONFIG_FILE
 from mulvprl.compare.stats import SeedTest, holm
-from mulvprl.compare.store import stored_flights
+from mulvprl.compare.store import CURVES_FILE, stored_flights
 from mulvprl.compare.study_file import (
     METRICS,
     RECORD_FILE,
@@ -136,6 +139,74 @@ def _worst_false_alarm(values: Mapping[int, float]) -> str:
     return f"{values[seed]:.3f} (seed {seed})"
 
 
+def per_seed_table(
+    study: Study, store: Path, flights: Mapping[str, Sequence[ArmFlight]]
+) -> list[str]:
+    """Each training seed's row: every arm's tested share and, for each distinct training, the
+    false-alarm rate of its checkpoint and which validation its first stage's checkpoint is
+    (kept_validation), so that a failed seed is seen beside how it was trained."""
+    kinds, scoring = METRICS[study.metric]
+    trainings = list(dict.fromkeys(study.training(a) for a in study.arms))
+    alarms = false_alarms(store, study)
+    header = ["training seed", *(a.name for a in study.arms)]
+    for key in trainings:
+        header += [f"{key}: free-view false alarms", f"{key}: first stage kept validation"]
+    lines = [_row(header), "|--:|" + "--:|" * (len(header) - 1)]
+    runs = {
+        a: {f.run.seed: f.run for f in fs if f.run.seed is not None} for a, fs in flights.items()
+    }
+    for seed in sorted({s for seeds in runs.values() for s in seeds}):
+        cells = [str(seed)]
+        cells += [_shares(runs[a.name].get(seed), kinds, scoring) for a in study.arms]
+        for key in trainings:
+            alarm = alarms.get(key, {}).get(seed)
+            trained = sorted((store / "training" / key / "runs").glob(f"*/seed={seed}"))
+            cells += ["–" if alarm is None else f"{alarm:.3f}"]
+            cells += [kept_validation(trained[0]) if trained else "–"]
+        lines.append(_row(cells))
+    tested = TESTED[study.metric]
+    note = (
+        f"Per training seed: each arm's {tested} (the share of its flights that succeeded; in "
+        "brackets, of the whole suite), and "
+        "for each training its checkpoint's test/coll_false_alarm_free and the validation of "
+        "its first stage that the stage's checkpoint monitor kept (k of n; 'last' where the "
+        "stage keeps its last epoch; ?: the monitor is not among the stored curves)."
+    )
+    return [*lines, "", note]
+
+
+def _shares(run: SuiteRun | None, kinds: Sequence[str] | None, scoring: str | None) -> str:
+    """The tested share, and the suite's in brackets where the tested share is not the suite's."""
+    if run is None:
+        return "–"
+    tested = f"{run.share(kinds, scoring):.2f}"
+    return tested if (kinds, scoring) == (None, None) else f"{tested} ({run.share():.2f})"
+
+
+def kept_validation(run: Path) -> str:
+    """Which of its first stage's validations a stored run's stage checkpoint is, 'k of n': the
+    best of the stage's monitor in curves.csv (mode min unless the config says max), 'last of n'
+    where the monitor is null; '?' where the stored curves do not hold the monitor."""
+    config = (
+        yaml.safe_load((run / CONFIG_FILE).read_text()) if (run / CONFIG_FILE).is_file() else {}
+    )
+    stages = (config or {}).get("stages") or {}
+    if not stages:
+        return "?"
+    stage, options = next(iter(stages.items()))
+    monitor, mode = (options or {}).get("monitor"), (options or {}).get("mode") or "min"
+    curves = run / CURVES_FILE
+    rows = list(csv.DictReader(curves.read_text().splitlines())) if curves.is_file() else []
+    values = [float(r["value"]) for r in rows if r["stage"] == stage and r["metric"] == monitor]
+    count = len({r["step"] for r in rows if r["stage"] == stage})
+    if monitor is None:
+        return f"last of {count}" if count else "last"
+    if not values:
+        return "?"
+    best = (max if mode == "max" else min)(range(len(values)), key=values.__getitem__)
+    return f"{best + 1} of {len(values)}"
+
+
 def _arm_cells(arm: str, flights: Sequence[ArmFlight], alarms: Mapping[int, float]) -> list[str]:
     runs = [f.run for f in flights]
     if not runs:
@@ -201,6 +272,7 @@ def study_table(store: Path) -> str:
     header[3] = f"{TESTED[study.metric]} difference [95 % CI]"
     lines += ["", _row(header), "|---|---|---|--:|--:|--:|---|--:|"]
     lines += [_row(_comparison_cells(c, study.reference)) for c in compare_arms(study, flights)]
+    lines += ["", *per_seed_table(study, store, flights)]
     missing = [
         f"{a.name} seed(s) {', '.join(map(str, seeds))}"
         for a in study.arms
