@@ -1,0 +1,3 @@
+- seed=8
+- experiment=mulvprl
+- report=false
