@@ -20,6 +20,7 @@ from mulvprl.ledger import (
     ledger_table,
     main,
     read_ledger,
+    vector_units,
 )
 
 REPO = Path(__file__).resolve().parents[1]
@@ -127,10 +128,19 @@ def test_the_code_state_is_the_commit_and_whether_the_tree_differs(tmp_path: Pat
     assert code_state(repo) == (head.strip(), False)
     (repo / "results").mkdir()
     (repo / "results" / "ledger.jsonl").write_text("{}\n")  # the ledger does not count
+    (repo / "docs").mkdir()
+    (repo / "docs" / "study.md").write_text("table\n")  # nor a document a study rewrites
     assert code_state(repo) == (head.strip(), False)
     (repo / "code.py").write_text("x = 2\n")
     assert code_state(repo) == (head.strip(), True)
     assert cpu_model()
+
+
+def test_the_cpu_is_named_with_the_vector_units_that_pick_the_kernels() -> None:
+    assert vector_units(["fpu", "avx", "avx2", "avx512f", "amx_tile"]) == "AVX-512 + AMX"
+    assert vector_units(["fpu", "avx", "avx2", "avx512f", "avx512bw"]) == "AVX-512"
+    assert vector_units(["fpu", "avx", "avx2"]) == "AVX2"
+    assert vector_units(["fpu", "sse4_2"]) == "" and vector_units([]) == ""
 
 
 def test_the_committed_ledger_holds_only_whole_lines() -> None:

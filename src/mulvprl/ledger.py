@@ -52,31 +52,49 @@ def _git(where: Path, *args: str) -> str | None:
 
 def code_state(where: Path = _CODE) -> tuple[str, bool | None]:
     """The commit checked out where the code lives and whether the work tree differs from it
-    (files under results/ do not count: the ledger is one); ("unknown", None) outside git."""
+    (files under results/ and docs/ do not count: the ledger is one, and a study rewrites its
+    results and its document as it flies); ("unknown", None) outside git."""
     commit = _git(where, "rev-parse", "HEAD")
     if commit is None:
         return "unknown", None
-    status = _git(where, "status", "--porcelain", "--", ":/", ":(top,exclude)results")
+    status = _git(
+        where, "status", "--porcelain", "--", ":/", ":(top,exclude)results", ":(top,exclude)docs"
+    )
     return commit.strip(), None if status is None else bool(status.strip())
 
 
 def cpu_model() -> str:
-    """`lscpu`'s Model name, else /proc/cpuinfo's model name, else what platform says."""
+    """`lscpu`'s Model name, else /proc/cpuinfo's model name, else what platform says; with the
+    widest vector units the CPU has (`vector_units`), which pick torch's kernels: two CPUs of
+    one model name can differ there, and then the same seed trains to other numbers."""
     try:
         lines = subprocess.run(["lscpu"], capture_output=True, text=True).stdout.splitlines()
     except OSError:
         lines = []
+    try:
+        cpuinfo = Path("/proc/cpuinfo").read_text().splitlines()
+    except OSError:
+        cpuinfo = []
     if not any(line.startswith("Model name") for line in lines):
-        try:
-            lines = Path("/proc/cpuinfo").read_text().splitlines()
-        except OSError:
-            lines = []
+        lines = cpuinfo
     names = [
         line.split(":", 1)[1].strip()
         for line in lines
         if line.lower().startswith("model name") and ":" in line
     ]
-    return names[0] if names else platform.processor() or "unknown CPU"
+    name = names[0] if names else platform.processor() or "unknown CPU"
+    flags = [line.split(":", 1)[1].split() for line in cpuinfo if line.startswith("flags")]
+    units = vector_units(flags[0] if flags else [])
+    return f"{name} ({units})" if units else name
+
+
+def vector_units(flags: Sequence[str]) -> str:
+    """The widest x86 vector and matrix units among /proc/cpuinfo's `flags`: "AVX-512 + AMX",
+    "AVX-512", "AVX2", "AVX"; "" when none is listed (another architecture, or no flags)."""
+    have = set(flags)
+    widest = (("avx512f", "AVX-512"), ("avx2", "AVX2"), ("avx", "AVX"))
+    vector = next((name for flag, name in widest if flag in have), "")
+    return f"{vector} + AMX" if vector and "amx_tile" in have else vector
 
 
 def ledger_line(
