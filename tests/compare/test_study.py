@@ -94,16 +94,20 @@ def test_the_screen_of_issue_26_declares_seven_arms_and_no_confirmatory_comparis
 
 def test_the_confirmation_and_the_seal_are_declared_as_issue_26_asks() -> None:
     confirm = load_study(REPO / "conf" / "study" / "explore_confirm.yaml")
-    seal = load_study(REPO / "conf" / "study" / "explore_seal.yaml")
+    last = load_study(REPO / "conf" / "study" / "explore_last.yaml")
+    seal = load_study(REPO / "conf" / "study" / "explore_last_seal.yaml")
     assert confirm.seeds == tuple(range(10)) and confirm.suite == "development"
     assert confirm.metric == seal.metric == "exploration"
     assert confirm.confirmatory == ("N", "B") and confirm.reference == seal.reference == "A"
-    assert confirm.arm("N").train == seal.arm("N").train == ("experiment=mulvprl_explore",)
+    assert confirm.arm("N").train == ("experiment=mulvprl_explore",)
     assert confirm.arm("A").train == seal.arm("A").train == ("experiment=mulvprl",)
     assert confirm.paired(confirm.arm("B")) and not confirm.paired(confirm.arm("N"))
+    # the seal flies the screen's N_last as the screen defined it
+    assert seal.arm("N_last").train == last.arm("N_last").train
     # the seal: the sealed suite, for its decision, at training seeds no earlier study used
-    assert seal.suite == "sealed" and seal.decision and seal.confirmatory == ("N",)
-    assert seal.seeds == tuple(range(10, 20))
+    assert seal.suite == "sealed" and seal.decision and seal.confirmatory == ("N_last",)
+    assert seal.seeds == tuple(range(10, 20)) and not set(seal.seeds) & set(confirm.seeds)
+    assert not seal.paired(seal.arm("N_last"))
 
 
 def test_the_last_epoch_screen_reuses_the_confirmations_arms_as_they_were_declared() -> None:
