@@ -1,0 +1,3 @@
+- seed=10
+- experiment=mulvprl
+- report=false
