@@ -1,0 +1,3 @@
+- seed=11
+- experiment=mulvprl
+- report=false

@@ -1,0 +1,3 @@
+- seed=12
+- experiment=mulvprl
+- report=false
