@@ -1,0 +1,3 @@
+- seed=13
+- experiment=mulvprl
+- report=false

@@ -1,0 +1,3 @@
+- seed=14
+- experiment=mulvprl
+- report=false

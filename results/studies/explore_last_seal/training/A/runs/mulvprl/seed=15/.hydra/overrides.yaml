@@ -1,0 +1,3 @@
+- seed=15
+- experiment=mulvprl
+- report=false
