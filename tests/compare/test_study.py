@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 import yaml
 from fake_runs import write_run
+from omegaconf import OmegaConf
 from scipy import stats
 from shared import TINY_SIZE
 from statsmodels.stats.multitest import multipletests
@@ -394,6 +395,33 @@ def test_an_arm_changed_after_its_results_is_refused(
         run_study(changed, paths, "mulvprl-study", 1, FakeTrainer(), FakeFlyer())
     grown = load_study(study_file(tmp_path / "conf" / "study", {**ARMS, "E": {"train": ["x=1"]}}))
     run_study(grown, paths, "mulvprl-study", 1, FakeTrainer(), FakeFlyer(), seeds=[0])  # new arm
+
+
+def test_a_training_whose_overrides_now_compose_another_config_is_refused(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    study = load_study(study_file(tmp_path / "conf" / "study", {"A": ARMS["A"], "B": ARMS["B"]}))
+    paths = checkout(tmp_path)[1]
+    run_study(study, paths, "mulvprl-study", 1, FakeTrainer(), FakeFlyer(), seeds=[0])
+    stored = paths.store / "training" / "A" / "runs" / "mulvprl" / "seed=0" / ".hydra"
+    trained = compose("train", ["seed=0", "experiment=mulvprl", "report=false"])
+    trained.system = "${system_name:${hydra:runtime.choices.experiment}}"  # as the app saves it
+    OmegaConf.save(trained, stored / "config.yaml")
+    trainer = FakeTrainer()
+    run_study(study, paths, "mulvprl-study", 1, trainer, FakeFlyer(), [1], compose=compose)
+    assert trainer.trained == [("A", 1)]  # the same overrides, the same training
+    # as if experiment=mulvprl's stage-I monitor had been another when seed 0 trained
+    trained.stages.contrastive.monitor = "val/other"
+    OmegaConf.save(trained, stored / "config.yaml")
+    trainer = FakeTrainer()
+    with pytest.raises(
+        MulvprlError,
+        match=r"screen\.yaml: arms\.A: .*\['experiment=mulvprl'\] now compose another training.*"
+        r"stages\.contrastive\.monitor was 'val/other', is 'val/loss'\. A changed arm is a new arm",
+    ):
+        run_study(study, paths, "mulvprl-study", 1, trainer, FakeFlyer(), [2], compose=compose)
+    assert trainer.trained == []
 
 
 def reusing_study(root: Path, arm: dict, **changes) -> Path:

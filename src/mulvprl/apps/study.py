@@ -89,7 +89,7 @@ def run(argv: list[str] | None = None) -> None:
         return
     command_line = " ".join(["mulvprl-study", *(argv if argv is not None else sys.argv[1:])])
     trainer, flyer = SubprocessTrainer(args.threads), SuiteFlyer(compose, args.threads)
-    run_study(study, paths, command_line, args.threads, trainer, flyer, args.seeds)
+    run_study(study, paths, command_line, args.threads, trainer, flyer, args.seeds, compose=compose)
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -31,7 +31,7 @@ from omegaconf import DictConfig, OmegaConf
 from mulvprl.compare.documents import begin_marker, end_marker, splice_block
 from mulvprl.compare.protocol import SuiteFlight, new_session, run_provenance
 from mulvprl.compare.protocol_record import merge_records
-from mulvprl.compare.runs import FINISHED, Run, load_run
+from mulvprl.compare.runs import CONFIG_FILE, FINISHED, Run, load_run
 from mulvprl.compare.store import collect_flights, collect_runs
 from mulvprl.compare.study_file import (
     RECORD_FILE,
@@ -48,6 +48,7 @@ from mulvprl.compare.study_table import study_table
 from mulvprl.control.flight_settings import command_line_keys
 from mulvprl.errors import MulvprlError
 from mulvprl.run_dir import METRICS_FILE, read_json, write_json_atomic
+from mulvprl.sim.options import differences
 from mulvprl.sim.suite import SEALED, suite_name
 
 Compose = Callable[[str, Sequence[str]], DictConfig]
@@ -224,6 +225,41 @@ def _reused_study(study: Study, arm: Arm, other_store: Path) -> tuple[Study, Pat
     return other, other_store
 
 
+# --- the trainings still mean what they meant -------------------------------------------------
+
+# Composed by `compose` but an interpolation in a run's stored config: not a change.
+RESOLVED_KEYS = ("system",)
+
+
+def check_trainings(study: Study, store: Path, todo: Sequence[Step], compose: Compose) -> None:
+    """Refuse a training still to run whose overrides now compose another config than its
+    arm's stored runs were trained with. A study file names a training by its overrides, so a
+    default changed since (an experiment's stage-I monitor, say) would change an arm between
+    its seeds without a word. Compared at a stored run's seed: every value that both configs
+    hold; keys added or removed since are not compared (a new option keeps the old behaviour
+    by default)."""
+    for key in dict.fromkeys(s.key for s in todo if isinstance(s, Training)):
+        stored = sorted((store / "training" / key / "runs").glob(f"*/seed=*/{CONFIG_FILE}"))
+        if not stored:
+            continue
+        before = OmegaConf.to_container(OmegaConf.load(stored[0]))
+        overrides = study.arm(key).train
+        now = compose("train", [f"seed={before['seed']}", *overrides, "report=false"])
+        changed = {
+            name: values
+            for name, values in differences(before, OmegaConf.to_container(now)).items()
+            if "<absent>" not in values and name not in RESOLVED_KEYS
+        }
+        if changed:
+            said = "; ".join(f"{name} was {a!r}, is {b!r}" for name, (a, b) in changed.items())
+            raise MulvprlError(
+                f"{study.path}: arms.{key}: its train overrides {list(overrides)} now compose "
+                f"another training than its stored runs were trained with "
+                f"({stored[0].parents[1]}): {said}. A changed arm is a new arm: give it a new "
+                "name, or pin the old values in its overrides as a new arm"
+            )
+
+
 # --- running it -------------------------------------------------------------------------------
 
 Tick = Callable[[], None]
@@ -289,15 +325,20 @@ def run_study(
     trainer: Trainer,
     flyer: Flyer,
     seeds: Sequence[int] | None = None,
+    compose: Compose | None = None,
 ) -> None:
     """Run what is not done, store the results, rewrite the study's table in its document;
-    `command_line` is recorded as this session's. Failed steps are listed, then raised."""
+    `command_line` is recorded as this session's. Failed steps are listed, then raised. With
+    `compose`, a training to run must compose what its arm's stored runs trained
+    (check_trainings)."""
     for previous in (paths.store / STUDY_FILE, paths.out / STUDY_FILE):
         if previous.is_file():
             check_design(study, load_study(previous))
     reuse_stored(study, paths.store, seeds)
     steps = plan_study(study, paths.out, seeds)
     todo = pending(steps, paths.store)
+    if compose is not None:
+        check_trainings(study, paths.store, todo, compose)
     paths.out.mkdir(parents=True, exist_ok=True)
     _copy_study(study, paths.out)
     record_path = paths.out / RECORD_FILE
