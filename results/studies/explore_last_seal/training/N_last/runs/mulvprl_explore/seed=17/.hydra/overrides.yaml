@@ -1,0 +1,4 @@
+- seed=17
+- experiment=mulvprl_explore
+- stages.contrastive.monitor=null
+- report=false
