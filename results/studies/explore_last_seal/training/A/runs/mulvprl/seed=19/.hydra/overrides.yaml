@@ -1,0 +1,3 @@
+- seed=19
+- experiment=mulvprl
+- report=false

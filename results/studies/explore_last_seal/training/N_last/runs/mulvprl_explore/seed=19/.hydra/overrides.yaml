@@ -1,0 +1,4 @@
+- seed=19
+- experiment=mulvprl_explore
+- stages.contrastive.monitor=null
+- report=false
