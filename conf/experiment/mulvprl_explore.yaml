@@ -5,6 +5,9 @@
 # to one; on the simulator, trained on the expert's free-space tie-break; flown with the recovery
 # behaviour, a flight setting its checkpoints carry (mulvprl-fly ckpt=... needs no flag; a
 # controller.recovery.* key on the command line wins). Screen: docs/experiments/explore_screen.md.
+# Stage I keeps its last epoch (decided on the sealed suite, docs/experiments/explore_last_seal.md;
+# until then it kept its epoch of least val/loss, which is what explore_screen, explore_confirm
+# and the N arm of explore_last trained).
 defaults:
   - mulvprl_categorical
 
@@ -12,6 +15,12 @@ defaults:
 # (conf/data/sim.yaml); HDIN and DroNet data keep their pilots' labels.
 sim_recorder:
   expert_tie_break: free_space
+
+# Its least val/loss on the validation worlds kept an early epoch at some seeds, and a head on
+# such an epoch read free views as collisions (docs/experiments/explore_last.md).
+stages:
+  contrastive:
+    monitor: null
 
 flight:
   controller:

@@ -1,5 +1,6 @@
-"""MulVPRL-Explore (experiment=mulvprl_explore): mulvprl_categorical's model, the expert's
-free-space tie-break on the simulator, the recovery behaviour carried in its checkpoints."""
+"""MulVPRL-Explore (experiment=mulvprl_explore): mulvprl_categorical's model with stage I's last
+epoch, the expert's free-space tie-break on the simulator, the recovery behaviour carried in its
+checkpoints."""
 
 from __future__ import annotations
 
@@ -17,8 +18,12 @@ def test_it_is_the_categorical_system_with_the_tie_break_and_the_recovery() -> N
     categorical = compose_config(
         "experiment=mulvprl_categorical", "data.simulate.expert_tie_break=free_space"
     )
-    assert cfg.system == NAME
-    assert cfg.stages == categorical.stages and cfg.backbone == categorical.backbone
+    assert cfg.system == NAME and cfg.backbone == categorical.backbone
+    # stage I keeps its last epoch (explore_last_seal); otherwise the categorical system's stages
+    assert cfg.stages.contrastive.monitor is None
+    assert categorical.stages.contrastive.monitor == "val/loss"
+    categorical.stages.contrastive.monitor = None
+    assert cfg.stages == categorical.stages
     # the same recording as the categorical system asked for the tie-break, and not the quickstart's
     assert cfg.data.root == categorical.data.root != compose_config().data.root
     assert cfg.data.simulate.expert_tie_break == "free_space"
@@ -26,10 +31,15 @@ def test_it_is_the_categorical_system_with_the_tie_break_and_the_recovery() -> N
     assert compose_config("experiment=mulvprl_categorical").flight == {}  # the others carry none
 
 
-def test_on_real_data_it_trains_as_the_categorical_system() -> None:
+def test_on_real_data_it_trains_as_the_categorical_system_with_stage_is_last_epoch() -> None:
     for data in ("hdin", "dronet"):
         cfg = compose_config(f"experiment={NAME}", f"data={data}", "data.root=/x")
-        theirs = compose_config("experiment=mulvprl_categorical", f"data={data}", "data.root=/x")
+        theirs = compose_config(
+            "experiment=mulvprl_categorical",
+            f"data={data}",
+            "data.root=/x",
+            "stages.contrastive.monitor=null",
+        )
         assert cfg.data == theirs.data and cfg.data.simulate is None
         assert OmegaConf.to_container(cfg.stages) == OmegaConf.to_container(theirs.stages)
 

@@ -9,6 +9,9 @@
 # with the screen's reasons: A_prime (the tie-break alone did not help MulVPRL: -0.04 suite success)
 # and the free-space heads E and F (no better than D at 3 seeds). The sealed suite is flown once
 # afterwards, at fresh training seeds 10-19, for the decision this study supports.
+# experiment=mulvprl_explore in this file is the one of before 2026-12-25, whose stage I kept
+# its epoch of least val/loss: that is what arm N trained. Since explore_last_seal, it keeps the
+# last epoch, so a new seed of N would be another training; mulvprl-study refuses to train one.
 name: explore_confirm
 suite: development
 flight_seeds: [0]

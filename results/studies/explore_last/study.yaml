@@ -10,6 +10,9 @@
 # sealed suite. N and A are the confirmation's results (reuse: the same overrides, suite and
 # flight seeds), so only N_last is trained here. The comparison is Welch's t although N and
 # N_last share stage I's training (the same run, another epoch kept): conservative.
+# experiment=mulvprl_explore in this file is the one of before 2026-12-25, whose stage I kept
+# its epoch of least val/loss: that is what arm N trained. Since explore_last_seal, it keeps the
+# last epoch, so a new seed of N would be another training; mulvprl-study refuses to train one.
 name: explore_last
 suite: development
 flight_seeds: [0]
