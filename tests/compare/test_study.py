@@ -40,11 +40,14 @@ from mulvprl.compare.study import (
 )
 from mulvprl.compare.study_file import RECORD_FILE, STUDY_FILE, check_design, load_study
 from mulvprl.compare.study_table import (
+    ArmFlight,
     compare_arms,
     kept_validation,
+    outcome_table,
     stored_arm_flights,
     study_table,
 )
+from mulvprl.compare.table7 import SuiteRun
 from mulvprl.conf import compose
 from mulvprl.errors import MulvprlError
 
@@ -601,6 +604,28 @@ def test_each_seed_is_shown_beside_its_false_alarms_and_the_stage_i_epoch_it_kep
     stages["contrastive"] = {"monitor": "val/flight_progress"}
     (run / ".hydra" / "config.yaml").write_text(yaml.safe_dump({"stages": stages}))
     assert kept_validation(run) == "?"
+
+
+def test_the_outcomes_are_counted_per_world_kind_with_collisions_split_by_recovery(
+    tmp_path: Path,
+) -> None:
+    study = load_study(study_file(tmp_path, {"A": ARMS["A"]}))
+
+    def flights(*rows: tuple[str, str, int]) -> tuple[dict, ...]:
+        return tuple({"world": k, "kind": k, "outcome": o, "recoveries": r} for k, o, r in rows)
+
+    seed0 = flights(("office", "explored", 1), ("route", "collision", 0), ("maze", "trapped", 0))
+    seed1 = flights(("route", "reached_end", 0), ("route", "collision", 2))
+    seed1 += flights(("route", "timeout", 0), ("office", "trapped", 3))
+    runs = [
+        ArmFlight(SuiteRun("mulvprl", s, "h", rows), None) for s, rows in ((0, seed0), (1, seed1))
+    ]
+    lines = outcome_table(study, {"A": runs})
+    assert lines[2:5] == [
+        "| A | route | 4 | 1 | 1 | 1 | 0 | 1 |",
+        "| A | office | 2 | 1 | 0 | 0 | 1 | 0 |",
+        "| A | maze | 1 | 0 | 0 | 0 | 1 | 0 |",
+    ]
 
 
 def test_a_study_may_test_the_exploration_worlds_instead(tmp_path: Path) -> None:

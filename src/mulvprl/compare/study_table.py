@@ -34,6 +34,7 @@ from mulvprl.compare.study_file import (
 from mulvprl.compare.table7 import (
     ALPHA,
     POWER,
+    SUCCESS,
     SuiteRun,
     load_suite_run,
     minimal_detectable,
@@ -175,6 +176,45 @@ def per_seed_table(
     return [*lines, "", note]
 
 
+# world kinds in the order the outcomes table lists them; others follow, sorted
+KIND_ORDER = ("route", "corridor", "rooms", "office", "deadend")
+
+
+def outcome_table(study: Study, flights: Mapping[str, Sequence[ArmFlight]]) -> list[str]:
+    """How each arm's flights ended, counted per world kind over all its training seeds: where
+    its failures are (a collision with or without a recovery earlier in the flight tells a miss
+    of the collision output from one of the recovery), not a test."""
+    header = [
+        "arm", "worlds", "flights", "succeeded", "collided, no recovery in the flight",
+        "collided after a recovery", "trapped", "timed out",
+    ]  # fmt: skip
+    lines = [_row(header), "|---|---|" + "--:|" * (len(header) - 2)]
+    for arm in study.arms:
+        rows = [f for flight in flights[arm.name] for f in flight.run.flights]
+        kinds = {f["kind"] for f in rows}
+        for kind in [*(k for k in KIND_ORDER if k in kinds), *sorted(kinds - set(KIND_ORDER))]:
+            of = [f for f in rows if f["kind"] == kind]
+            crashed = [f for f in of if f["outcome"] == "collision"]
+            after = sum(f.get("recoveries", 0) > 0 for f in crashed)
+            counts = [
+                len(of),
+                sum(f["outcome"] in SUCCESS for f in of),
+                len(crashed) - after,
+                after,
+                sum(f["outcome"] == "trapped" for f in of),
+                sum(f["outcome"] == "timeout" for f in of),
+            ]
+            lines.append(_row([arm.name, kind, *map(str, counts)]))
+    note = (
+        "Outcomes: each arm's flights counted per world kind, summed over its training seeds "
+        "and flight seeds (the unit is a flight: where the failures are, not a test). A "
+        "collision is split by whether a recovery of the controller started earlier in the "
+        "flight (flights.jsonl's recoveries): for an arm that flies with the recovery, a "
+        "collision without one is a flight whose collision output never called for it."
+    )
+    return [*lines, "", note]
+
+
 def _shares(run: SuiteRun | None, kinds: Sequence[str] | None, scoring: str | None) -> str:
     """The tested share, and the suite's in brackets where the tested share is not the suite's."""
     if run is None:
@@ -273,6 +313,7 @@ def study_table(store: Path) -> str:
     lines += ["", _row(header), "|---|---|---|--:|--:|--:|---|--:|"]
     lines += [_row(_comparison_cells(c, study.reference)) for c in compare_arms(study, flights)]
     lines += ["", *per_seed_table(study, store, flights)]
+    lines += ["", *outcome_table(study, flights)]
     missing = [
         f"{a.name} seed(s) {', '.join(map(str, seeds))}"
         for a in study.arms
