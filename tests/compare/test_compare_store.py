@@ -31,7 +31,11 @@ from mulvprl.compare.store import (
 )
 from mulvprl.errors import MulvprlError
 
-CURVE_LOG = "epoch,step,train/loss,val/loss\n0,9,1.0,\n0,86,,0.90\n1,172,,0.70\n"
+# val/coll_acc is not kept, val/coll_false_alarm_free is
+CURVE_LOG = (
+    "epoch,step,train/loss,val/loss,val/coll_acc,val/coll_false_alarm_free\n"
+    "0,9,1.0,,,\n0,86,,0.90,0.8,0.25\n1,172,,0.70,0.9,0.0\n"
+)
 
 
 def provenance(cpu: str):
@@ -75,15 +79,16 @@ def test_collect_keeps_the_small_outputs_and_reads_back_as_runs(tmp_path: Path) 
     )  # fmt: skip
     assert (store / "runs" / "mulvprl" / "mirrored,seed=0" / "metrics.json").is_file()
     assert read_curves(one / CURVES_FILE) == [
-        ("contrastive", 86, "val/loss", 0.9),
-        ("contrastive", 172, "val/loss", 0.7),
-        ("head", 86, "val/loss", 0.9),
-        ("head", 172, "val/loss", 0.7),
+        (stage, step, metric, value)
+        for stage in ("contrastive", "head")
+        for step, loss, alarms in ((86, 0.9, 0.25), (172, 0.7, 0.0))
+        for metric, value in (("val/loss", loss), ("val/coll_false_alarm_free", alarms))
     ]
     # the store reads as the runs did: the same tables, learned and differences
     from_runs = write_results(runs, tmp_path / "a.md", INFO, n_boot=200)
     from_store = write_results(store / "runs", tmp_path / "b.md", INFO, n_boot=200)
     assert from_store.split("## Learning curves")[0] == from_runs.split("## Learning curves")[0]
+    assert "val/coll_false_alarm_free" not in from_store.split("## Learning curves")[1]
     assert "seed 1: CPU A, torch 2.13.0+cpu, commit abc12345" in from_store
     assert 0 < store_bytes(store) < 200_000
 

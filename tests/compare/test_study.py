@@ -46,6 +46,7 @@ from mulvprl.compare.study_table import (
     outcome_table,
     stored_arm_flights,
     study_table,
+    validation_alarms,
 )
 from mulvprl.compare.table7 import SuiteRun
 from mulvprl.conf import compose
@@ -573,7 +574,7 @@ def test_comparisons_pair_what_shares_a_checkpoint_and_welch_the_rest(tmp_path: 
     assert "| n = 3 + 3 training seeds |" in text and "Not flown yet" not in text
 
 
-def test_each_seed_is_shown_beside_its_false_alarms_and_the_stage_i_epoch_it_kept(
+def test_each_seed_is_shown_beside_its_false_alarms_and_the_epochs_it_kept(
     tmp_path: Path,
 ) -> None:
     store = stored_study(tmp_path)
@@ -583,18 +584,28 @@ def test_each_seed_is_shown_beside_its_false_alarms_and_the_stage_i_epoch_it_kep
     (run / ".hydra" / "config.yaml").write_text(yaml.safe_dump({"stages": stages}))
     curves = ["stage,step,metric,value"]
     curves += [f"contrastive,{10 * i},val/loss,{v}" for i, v in enumerate((3.1, 2.8, 2.9), 1)]
-    curves += ["head,5,val/loss,0.4"]
+    # the head keeps its first validation (least val/loss), where 6.6 % of free views alarmed
+    curves += ["head,5,val/loss,0.4", "head,5,val/coll_false_alarm_free,0.066"]
+    curves += ["head,9,val/loss,0.5", "head,9,val/coll_false_alarm_free,0.2"]
     (run / "curves.csv").write_text("\n".join(curves) + "\n")
     lines = study_table(store).splitlines()
     header = lines.index(next(line for line in lines if line.startswith("| training seed |")))
     assert lines[header] == (
-        "| training seed | A | B | C | A: free-view false alarms | A: first stage kept "
-        "validation | C: free-view false alarms | C: first stage kept validation |"
+        "| training seed | A | B | C | A: free-view false alarms | A: at validation | A: first "
+        "stage kept validation | C: free-view false alarms | C: at validation | C: first stage "
+        "kept validation |"
     )
     # seed 1: A 7, B 7, C 5 of the 10 flights; A's checkpoint kept stage I's 2nd validation
-    assert lines[header + 3] == "| 1 | 0.70 | 0.70 | 0.50 | 0.430 | 2 of 3 | 0.000 | ? |"
-    assert lines[header + 2].startswith("| 0 | 0.60 | 0.80 | 0.30 | 0.000 | ? |")
+    assert (
+        lines[header + 3] == "| 1 | 0.70 | 0.70 | 0.50 | 0.430 | 0.066 | 2 of 3 | 0.000 | – | ? |"
+    )
+    assert lines[header + 2].startswith("| 0 | 0.60 | 0.80 | 0.30 | 0.000 | – | ? |")
     assert kept_validation(run) == "2 of 3"
+    assert validation_alarms(run) == "0.066"
+    stages["head"] = {"monitor": None}  # the last validation
+    (run / ".hydra" / "config.yaml").write_text(yaml.safe_dump({"stages": stages}))
+    assert validation_alarms(run) == "0.200"
+    stages["head"] = {"monitor": "val/loss"}
     stages["contrastive"] = {"monitor": "val/loss", "mode": "max"}
     (run / ".hydra" / "config.yaml").write_text(yaml.safe_dump({"stages": stages}))
     assert kept_validation(run) == "1 of 3"

@@ -567,6 +567,8 @@ def _curves(members: Mapping[str, Sequence[Run]]) -> list[str]:
         seeds: dict[tuple[str, str], set] = {}
         for run in members[name]:
             for stage, step, metric, value in read_curves(run.path / CURVES_FILE):
+                if not metric.endswith("loss"):  # the free-view alarms: the study tables'
+                    continue
                 curves.setdefault((stage, metric), {}).setdefault(step, []).append(value)
                 seeds.setdefault((stage, metric), set()).add(run.seed)
         for (stage, metric), by_step in curves.items():

@@ -102,10 +102,17 @@ def stored_flights(store: Path) -> list[Path]:
     return sorted(p.parent for p in root.glob(f"**/{METRICS_FILE}")) if root.is_dir() else []
 
 
+# Kept beside the validation losses: how often, and how strongly, a collision output calls the
+# validation split's long free views a collision (metrics.FreeSpaceAlarms), so that a training
+# whose head reads free views as walls is seen at its validation, not only at its test.
+FREE_VIEW_CURVES = ("val/coll_false_alarm_free", "val/coll_p_free_mean")
+
+
 def write_curves(run: Run, path: Path) -> None:
-    """The validation losses of each stage against the optimiser step, from the stages' CSV logs
-    (one row per logged validation, in training order)."""
-    rows = [(stage, step, key, value) for stage, step, key, value in _val_losses(run)]
+    """The validation losses of each stage, and its free-view false alarms where it logs them
+    (FREE_VIEW_CURVES), against the optimiser step, from the stages' CSV logs (one row per
+    logged validation and metric, in training order)."""
+    rows = [(stage, step, key, value) for stage, step, key, value in _val_curves(run)]
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path, "w", newline="") as f:
         writer = csv.writer(f, lineterminator="\n")
@@ -113,7 +120,7 @@ def write_curves(run: Run, path: Path) -> None:
         writer.writerows(rows)
 
 
-def _val_losses(run: Run) -> Iterator[tuple[str, int, str, str]]:
+def _val_curves(run: Run) -> Iterator[tuple[str, int, str, str]]:
     for stage in run.stages:
         log = run.path / stage.name / STAGE_LOG
         if not log.is_file():
@@ -121,7 +128,8 @@ def _val_losses(run: Run) -> Iterator[tuple[str, int, str, str]]:
         with open(log, newline="") as f:
             for row in csv.DictReader(f):
                 for key, value in row.items():
-                    if key.startswith("val/") and key.endswith("loss") and value not in ("", None):
+                    kept = key.startswith("val/") and key.endswith("loss")
+                    if (kept or key in FREE_VIEW_CURVES) and value not in ("", None):
                         yield stage.name, int(row["step"]), key, value
 
 

@@ -44,6 +44,7 @@ from mulvprl.errors import MulvprlError
 from mulvprl.run_dir import METRICS_FILE, read_json
 
 FALSE_ALARM = "test/coll_false_alarm_free"
+FREE_VIEW = "val/coll_false_alarm_free"
 
 
 @dataclass(frozen=True)
@@ -151,7 +152,8 @@ def per_seed_table(
     alarms = false_alarms(store, study)
     header = ["training seed", *(a.name for a in study.arms)]
     for key in trainings:
-        header += [f"{key}: free-view false alarms", f"{key}: first stage kept validation"]
+        header += [f"{key}: free-view false alarms", f"{key}: at validation"]
+        header += [f"{key}: first stage kept validation"]
     lines = [_row(header), "|--:|" + "--:|" * (len(header) - 1)]
     runs = {
         a: {f.run.seed: f.run for f in fs if f.run.seed is not None} for a, fs in flights.items()
@@ -163,13 +165,17 @@ def per_seed_table(
             alarm = alarms.get(key, {}).get(seed)
             trained = sorted((store / "training" / key / "runs").glob(f"*/seed={seed}"))
             cells += ["–" if alarm is None else f"{alarm:.3f}"]
+            cells += [validation_alarms(trained[0]) if trained else "–"]
             cells += [kept_validation(trained[0]) if trained else "–"]
         lines.append(_row(cells))
     tested = TESTED[study.metric]
     note = (
         f"Per training seed: each arm's {tested} (the share of its flights that succeeded; in "
         "brackets, of the whole suite), and "
-        "for each training its checkpoint's test/coll_false_alarm_free and the validation of "
+        "for each training its checkpoint's test/coll_false_alarm_free; the same share of the "
+        "validation split's free views at the validation its last stage kept "
+        "(val/coll_false_alarm_free in the stored curves; –: not stored, as for runs stored "
+        "before 2026-12-25); and the validation of "
         "its first stage that the stage's checkpoint monitor kept (k of n; 'last' where the "
         "stage keeps its last epoch; ?: the monitor is not among the stored curves)."
     )
@@ -223,28 +229,58 @@ def _shares(run: SuiteRun | None, kinds: Sequence[str] | None, scoring: str | No
     return tested if (kinds, scoring) == (None, None) else f"{tested} ({run.share():.2f})"
 
 
-def kept_validation(run: Path) -> str:
-    """Which of its first stage's validations a stored run's stage checkpoint is, 'k of n': the
-    best of the stage's monitor in curves.csv (mode min unless the config says max), 'last of n'
-    where the monitor is null; '?' where the stored curves do not hold the monitor."""
+@dataclass(frozen=True)
+class KeptValidation:
+    """The validation a stored run's stage checkpoint is: the best of the stage's monitor in
+    curves.csv (mode min unless the config says max), the last where the monitor is null."""
+
+    step: int | None  # its optimiser step; None: no stages, or the monitor is not stored
+    index: int  # 0-based among the stage's validations
+    count: int  # the stage's validations
+    last: bool  # the monitor is null: the stage keeps its last epoch
+    rows: tuple[dict, ...]  # the stage's rows of curves.csv
+
+
+def kept(run: Path, first: bool) -> KeptValidation:
+    """KeptValidation of a stored run's first or last stage."""
     config = (
         yaml.safe_load((run / CONFIG_FILE).read_text()) if (run / CONFIG_FILE).is_file() else {}
     )
-    stages = (config or {}).get("stages") or {}
+    stages = list(((config or {}).get("stages") or {}).items())
     if not stages:
-        return "?"
-    stage, options = next(iter(stages.items()))
+        return KeptValidation(None, 0, 0, False, ())
+    stage, options = stages[0 if first else -1]
     monitor, mode = (options or {}).get("monitor"), (options or {}).get("mode") or "min"
     curves = run / CURVES_FILE
     rows = list(csv.DictReader(curves.read_text().splitlines())) if curves.is_file() else []
-    values = [float(r["value"]) for r in rows if r["stage"] == stage and r["metric"] == monitor]
-    count = len({r["step"] for r in rows if r["stage"] == stage})
+    rows = tuple(r for r in rows if r["stage"] == stage)
     if monitor is None:
-        return f"last of {count}" if count else "last"
-    if not values:
-        return "?"
-    best = (max if mode == "max" else min)(range(len(values)), key=values.__getitem__)
-    return f"{best + 1} of {len(values)}"
+        steps = sorted({int(r["step"]) for r in rows})
+        return KeptValidation(steps[-1] if steps else None, len(steps) - 1, len(steps), True, rows)
+    logged = [(int(r["step"]), float(r["value"])) for r in rows if r["metric"] == monitor]
+    if not logged:
+        return KeptValidation(None, 0, 0, False, rows)
+    pick = max if mode == "max" else min
+    best = pick(range(len(logged)), key=lambda i: logged[i][1])
+    return KeptValidation(logged[best][0], best, len(logged), False, rows)
+
+
+def kept_validation(run: Path) -> str:
+    """Which of its first stage's validations a stored run's stage checkpoint is: 'k of n',
+    'last of n' where the monitor is null, '?' where the stored curves do not hold the
+    monitor."""
+    first = kept(run, first=True)
+    if first.last:
+        return f"last of {first.count}" if first.count else "last"
+    return "?" if first.step is None else f"{first.index + 1} of {first.count}"
+
+
+def validation_alarms(run: Path) -> str:
+    """A stored run's val/coll_false_alarm_free at the validation its last stage kept; '–'
+    where its curves do not hold it."""
+    head = kept(run, first=False)
+    rows = [r for r in head.rows if r["metric"] == FREE_VIEW and int(r["step"]) == head.step]
+    return f"{float(rows[0]['value']):.3f}" if rows else "–"
 
 
 def _arm_cells(arm: str, flights: Sequence[ArmFlight], alarms: Mapping[int, float]) -> list[str]:
