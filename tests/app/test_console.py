@@ -154,6 +154,13 @@ REFERENCES = {"val/steer_rmse_constant": 0.33, "val/coll_acc_majority": 0.508}
             False,
         ),
         ({"val/steer_rmse": 0.2}, "head: val steer RMSE 0.200", True),  # no references
+        (
+            {"val/coll_acc": 0.973, "val/coll_false_alarm_free": 0.066, **REFERENCES},
+            "head: val collision accuracy 0.973 (majority 0.508), free-view false alarms 0.066: "
+            "reads free views as collisions (a slow flight)",
+            False,
+        ),
+        ({"val/coll_false_alarm_free": 0.003}, "head: val free-view false alarms 0.003", True),
         ({"val/loss": 3.21}, "head: val loss 3.21", True),  # no policy: stage I
         ({}, "head: not validated", True),
     ],

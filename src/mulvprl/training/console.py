@@ -95,11 +95,18 @@ def format_seconds(seconds: float) -> str:
     )
 
 
+# Above this share of the validation split's long free views called a collision, the head reads
+# free views as walls: such trainings of MulVPRL-Explore crawl through the sealed suite, while the
+# others stay at or below 0.003 (docs/experiments/explore_last_seal.md, the per-seed table).
+FREE_VIEW_ALARM_WARNING = 0.01
+
+
 def validation_line(stage: str, metrics: dict[str, float]) -> tuple[str, bool]:
     """`<stage>: val ...`: a policy's steering RMSE and collision accuracy beside their trivial
     references (NavigationMetrics' `*_constant`, `*_majority`), each task no better than its
-    reference marked `not learned`; val/loss for a stage without policy metrics. Also whether
-    every task measured beat its reference."""
+    reference marked `not learned`, and its free-view false alarms, marked where above
+    FREE_VIEW_ALARM_WARNING; val/loss for a stage without policy metrics. Also whether all is
+    well: every task measured beat its reference, and free views are not read as collisions."""
     parts, learned = [], True
     rmse, constant = metrics.get("val/steer_rmse"), metrics.get("val/steer_rmse_constant")
     if rmse is not None:
@@ -122,6 +129,13 @@ def validation_line(stage: str, metrics: dict[str, float]) -> tuple[str, bool]:
                 text += ": not learned"
                 learned = False
         parts.append(text)
+    alarms = metrics.get("val/coll_false_alarm_free")
+    if alarms is not None:
+        text = f"free-view false alarms {alarms:.3f}"
+        if alarms > FREE_VIEW_ALARM_WARNING:
+            text += ": reads free views as collisions (a slow flight)"
+            learned = False
+        parts.append(text)
     if not parts:
         loss = metrics.get("val/loss")
         parts.append("not validated" if loss is None else f"val loss {loss:.4g}")
@@ -131,7 +145,8 @@ def validation_line(stage: str, metrics: dict[str, float]) -> tuple[str, bool]:
 
 @rank_zero_only
 def log_validation(stage: str, metrics: dict[str, float]) -> None:
-    """The stage's `validation_line`, as a warning when a task did not beat its reference."""
+    """The stage's `validation_line`, as a warning when a task did not beat its reference or
+    the collision output reads free views as collisions."""
     line, learned = validation_line(stage, metrics)
     if learned:
         log.info(line)
