@@ -96,8 +96,9 @@ def format_seconds(seconds: float) -> str:
 
 
 # Above this share of the validation split's long free views called a collision, the head reads
-# free views as walls: such trainings of MulVPRL-Explore crawl through the sealed suite, while the
-# others stay at or below 0.003 (docs/experiments/explore_last_seal.md, the per-seed table).
+# free views as walls: of the seal's trainings with this share stored, the two above it are among
+# the three with the most test false alarms, its worst seed included, and the others are at or
+# below 0.003 (docs/experiments/explore_last_seal.md, the per-seed table).
 FREE_VIEW_ALARM_WARNING = 0.01
 
 
