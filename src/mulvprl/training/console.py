@@ -96,8 +96,8 @@ def format_seconds(seconds: float) -> str:
 
 
 # Above this share of the validation split's long free views called a collision, the head reads
-# free views as walls: of the seal's trainings with this share stored, the two above it are among
-# the three with the most test false alarms, its worst seed included, and the others are at or
+# free views as walls: of the seal's trainings with this share stored, the two above it are
+# the two with the most test false alarms, its worst seed included, and the others are at or
 # below 0.003 (docs/experiments/explore_last_seal.md, the per-seed table).
 FREE_VIEW_ALARM_WARNING = 0.01
 
