@@ -1,0 +1,3 @@
+- seed=0
+- experiment=mulvprl_explore
+- report=false
