@@ -1,0 +1,3 @@
+- seed=1
+- experiment=mulvprl_explore
+- report=false

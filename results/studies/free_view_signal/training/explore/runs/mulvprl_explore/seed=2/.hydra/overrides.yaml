@@ -1,0 +1,3 @@
+- seed=2
+- experiment=mulvprl_explore
+- report=false
