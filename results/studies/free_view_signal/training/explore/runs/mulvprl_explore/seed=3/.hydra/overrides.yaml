@@ -1,0 +1,3 @@
+- seed=3
+- experiment=mulvprl_explore
+- report=false

@@ -1,0 +1,3 @@
+- seed=4
+- experiment=mulvprl_explore
+- report=false
