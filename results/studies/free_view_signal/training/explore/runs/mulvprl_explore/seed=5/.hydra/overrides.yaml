@@ -1,0 +1,3 @@
+- seed=5
+- experiment=mulvprl_explore
+- report=false

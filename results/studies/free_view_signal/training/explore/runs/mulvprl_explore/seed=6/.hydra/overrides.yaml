@@ -1,0 +1,3 @@
+- seed=6
+- experiment=mulvprl_explore
+- report=false

@@ -1,0 +1,3 @@
+- seed=7
+- experiment=mulvprl_explore
+- report=false
