@@ -1,0 +1,3 @@
+- seed=8
+- experiment=mulvprl_explore
+- report=false

@@ -1,0 +1,3 @@
+- seed=9
+- experiment=mulvprl_explore
+- report=false
