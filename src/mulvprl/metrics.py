@@ -55,6 +55,15 @@ class RegressionAccuracy(tm.Metric):
         return {f"acc_{e:g}": self.hits[i] / self.total for i, e in enumerate(self.epsilons)}
 
 
+def distance_table(per_experiment: Sequence[np.ndarray]) -> np.ndarray:
+    """(experiments, longest) array of the distances ahead, NaN-padded: indexed by a sample's
+    (experiment, frame index)."""
+    table = np.full((len(per_experiment), max(map(len, per_experiment))), np.nan)
+    for row, distance in zip(table, per_experiment, strict=True):
+        row[: len(distance)] = distance
+    return table
+
+
 class FreeSpaceAlarms(tm.Metric):
     """The collision head on free views: over the frames given (steering frames with more than
     FREE_AHEAD_M ahead), the share predicted a collision (p >= 0.5, `collision_decisions`) and the
@@ -153,9 +162,7 @@ class NavigationMetrics(nn.Module):
         if not per_experiment:
             self.ahead = torch.empty(0, 0, device=self.ahead.device)
             return
-        table = np.full((len(per_experiment), max(map(len, per_experiment))), np.nan)
-        for row, distance in zip(table, per_experiment, strict=True):
-            row[: len(distance)] = distance
+        table = distance_table(per_experiment)
         self.ahead = torch.as_tensor(table, dtype=torch.float32, device=self.ahead.device)
 
     def update(self, outputs: dict[str, torch.Tensor], batch: dict[str, torch.Tensor]) -> None:

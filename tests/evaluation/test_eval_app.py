@@ -20,6 +20,7 @@ from mulvprl.checkpoints import load_trained
 from mulvprl.datamodules import read_split
 from mulvprl.errors import CheckpointError, MulvprlError
 from mulvprl.evaluation.run import data_config
+from mulvprl.metrics import FREE_AHEAD_M
 from mulvprl.tasks import STEER
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -83,6 +84,23 @@ def test_predictions_csv_has_one_row_per_test_sample(trained_run, compose_eval) 
     coll = np.array([float(r["prediction"]) for r in rows])[tasks == "coll"]
     assert ((coll > 0) & (coll < 1)).all()
     assert {r["mirrored"] for r in rows} == {"0"}
+
+
+def test_free_views_csv_traces_the_free_view_alarms(trained_run, compose_eval) -> None:
+    """One row per steering frame with its distance ahead and p_coll; its free rows recount
+    test/coll_false_alarm_free and its frames."""
+    cfg = compose_eval("maps=[]", "pictures=false")
+    metrics = eval_app.run_eval(cfg)
+    with open(Path(cfg.out_dir) / "free_views.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == metrics["samples"]["steer"]
+    ahead = np.array([float(r["distance_ahead_m"]) for r in rows])
+    prob = np.array([float(r["coll_prob"]) for r in rows])
+    free = np.array([r["free"] == "1" for r in rows])
+    np.testing.assert_array_equal(free, ahead > FREE_AHEAD_M)
+    assert free.sum() == metrics["test/coll_free_frames"] > 0
+    assert np.mean(prob[free] >= 0.5) == pytest.approx(metrics["test/coll_false_alarm_free"])
+    assert np.mean(prob[free]) == pytest.approx(metrics["test/coll_p_free_mean"], abs=1e-6)
 
 
 def test_validation_split_is_prefixed_val(compose_eval) -> None:

@@ -12,7 +12,11 @@ from mulvprl.evaluation.predict import (
     precision_plugin,
     predict_batches,
 )
-from mulvprl.evaluation.records import metrics_record, write_predictions_csv
+from mulvprl.evaluation.records import (
+    metrics_record,
+    write_free_views_csv,
+    write_predictions_csv,
+)
 
 __all__ = [
     "DEFAULT_EPSILONS",
@@ -30,5 +34,6 @@ __all__ = [
     "representation_map",
     "steering_curves",
     "steering_histogram",
+    "write_free_views_csv",
     "write_predictions_csv",
 ]

@@ -57,6 +57,9 @@ class Evaluation:
     metrics: dict[str, float]
     confusion: np.ndarray | None  # [[tn, fp], [fn, tp]] at p >= 0.5, None without a coll head
     references: dict[str, float]
+    # Per experiment, the distance ahead (m) of each frame (datamodule.distance_ahead); None
+    # where the data cannot say (HDIN, DroNet).
+    distance_ahead: list[np.ndarray] | None = None
 
 
 def precision_plugin(precision: str | int, device: torch.device) -> Precision:
@@ -151,7 +154,8 @@ def evaluate(
         raise MulvprlError(f"split={split!r}: the split has no samples")
     values = {k: float(v) for k, v in metrics.compute().items()}
     predictions = _collect(batches, captured, split, datamodule)
-    return Evaluation(predictions, values, collision_confusion(predictions), references)
+    confusion = collision_confusion(predictions)
+    return Evaluation(predictions, values, confusion, references, distance_ahead)
 
 
 def collision_confusion(predictions: SplitPredictions) -> np.ndarray | None:

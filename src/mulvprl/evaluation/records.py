@@ -1,4 +1,5 @@
-"""What mulvprl-eval writes: metrics.json (paper tables' numbers) and predictions.csv."""
+"""What mulvprl-eval writes: metrics.json (paper tables' numbers), predictions.csv and, on
+simulator data, free_views.csv."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ import numpy as np
 
 from mulvprl.datamodules import frames_record
 from mulvprl.evaluation.predict import Evaluation, SplitPredictions
+from mulvprl.metrics import FREE_AHEAD_M, distance_table
 from mulvprl.tasks import COLL, STEER, TASK_NAMES, TESTING, VALIDATION
 
 # The training app logs the test split as test/*, the validation split as val/*.
@@ -78,6 +80,37 @@ def write_predictions_csv(predictions: SplitPredictions, path: Path) -> Path:
                 labels,
                 prediction,
                 predictions.mirrored.astype(int).tolist(),
+                strict=True,
+            )
+        )
+    return path
+
+
+def write_free_views_csv(
+    predictions: SplitPredictions, distance_ahead: list[np.ndarray] | None, path: Path
+) -> Path | None:
+    """One row per steering sample: trajectory, frame, distance_ahead_m (at the recorded pose),
+    coll_prob, and free (1 where more than FREE_AHEAD_M is free ahead: the frames that
+    coll_false_alarm_free counts), so that a collision head's false alarms can be traced to
+    trajectories and distances. None (nothing written) without distances or a collision head."""
+    steer = (predictions.task == STEER) & np.isfinite(predictions.coll_prob)
+    if not distance_ahead or not steer.any():
+        return None
+    experiment, index = predictions.experiment[steer], predictions.index[steer]
+    ahead = distance_table(distance_ahead)[experiment, index]
+    names = np.asarray(predictions.trajectories, dtype=object)[experiment]
+    prob = predictions.coll_prob[steer].astype(np.float32)
+    path = Path(path)
+    with open(path, "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(["trajectory", "frame", "distance_ahead_m", "coll_prob", "free"])
+        writer.writerows(
+            zip(
+                names,
+                index.tolist(),
+                [f"{d:.3f}" for d in ahead],
+                [str(p) for p in prob],
+                (ahead > FREE_AHEAD_M).astype(int).tolist(),
                 strict=True,
             )
         )

@@ -28,6 +28,7 @@ from mulvprl.evaluation import (
     representation_map,
     steering_curves,
     steering_histogram,
+    write_free_views_csv,
     write_predictions_csv,
 )
 from mulvprl.evaluation.calibration import (
@@ -42,6 +43,7 @@ from mulvprl.tasks import TESTING, VALIDATION
 
 log = logging.getLogger(__name__)
 PREDICTIONS_FILE = "predictions.csv"
+FREE_VIEWS_FILE = "free_views.csv"
 PICTURES = (
     "steering_curves.png",
     "steering_histogram.png",
@@ -158,6 +160,9 @@ def evaluate_checkpoint(options: EvalOptions) -> Evaluated:
         metrics.update(calibrate_checkpoint(trained, datamodule, device, precision, force))
     write_json_atomic(out_dir / METRICS_FILE, metrics)
     write_predictions_csv(evaluation.predictions, out_dir / PREDICTIONS_FILE)
+    write_free_views_csv(
+        evaluation.predictions, evaluation.distance_ahead, out_dir / FREE_VIEWS_FILE
+    )
     pictures = draw_pictures(options, evaluation, run_info) if options.pictures else {}
     return Evaluated(metrics, pictures, run_info, run_config)
 
@@ -192,7 +197,7 @@ def calibrate_checkpoint(
 def clear_outputs(out_dir: Path) -> None:
     """Remove the files an earlier evaluation wrote here, so that none (a map that `maps=[]` no
     longer draws) stays beside the new numbers; other files are left alone."""
-    for pattern in (METRICS_FILE, PREDICTIONS_FILE, *PICTURES):
+    for pattern in (METRICS_FILE, PREDICTIONS_FILE, FREE_VIEWS_FILE, *PICTURES):
         for path in out_dir.glob(pattern):
             path.unlink()
 
