@@ -1,6 +1,7 @@
 """The recorder's data levers on `tiny`: each changes what it says and nothing else."""
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import cv2
@@ -9,6 +10,7 @@ import pytest
 
 from mulvprl.sim import (
     LEGACY_OPTIONS,
+    SCALES,
     Camera,
     CollisionRule,
     Pose,
@@ -177,6 +179,21 @@ def test_free_view_flights_start_far_from_what_lies_ahead():
         assert flight.task == "collision" and len(flight) > 5
         assert flight.distance_ahead[0] >= 3.0
         np.testing.assert_array_equal(flight.labels, flight.distance_ahead < 1.0)
+
+
+def test_open_starts_begin_where_asked_in_the_varied_splits_only(default, tmp_path, monkeypatch):
+    """open_start_m moves the collision flights that start in open space (every one, with the
+    scale's open share patched to 1) and leaves the splits outside apply_to as they were."""
+    for split, plan in SCALES["tiny"].items():
+        monkeypatch.setitem(SCALES["tiny"], split, replace(plan, open_share=1.0))
+    root = _record(tmp_path / "open", open_start_m=[6.0, 7.0], apply_to=["training"])
+    near = _record(tmp_path / "near", apply_to=["training"])
+    for split in ("validation", "testing"):
+        assert _files(root, split) == _files(near, split)
+    metas = [_meta(e) for e in _experiments(root, "training", "collision")]
+    firsts = [m["distance_ahead"][0] for m in metas]  # what the first frame's pose faces
+    assert firsts and all(6.0 <= d <= 7.0 for d in firsts), firsts
+    assert all(m["label"][0] == 0 for m in metas)
 
 
 # -- domain randomisation ---------------------------------------------------------------------

@@ -24,6 +24,7 @@ OTHER = {
     "apply_to": ["training"],
     "world_mix": [0.2, 0.3, 0.5],
     "recovery_share": 0.3,
+    "open_start_m": [7.0, 9.0],
     "expert_tie_break": "free_space",
     "free_space_headings": 5,
     "free_space_span_deg": 60.0,
@@ -68,6 +69,8 @@ def test_equal_data_give_equal_keys() -> None:
     assert "world_mix" not in RecorderOptions().as_dict()  # added later: keys stay as they were
     assert RecorderOptions.from_mapping({"recovery_share": 0}).key == default
     assert "recovery_share" not in RecorderOptions().as_dict()
+    assert RecorderOptions.from_mapping({"open_start_m": [3, 6]}).key == default
+    assert "open_start_m" not in RecorderOptions().as_dict()
     assert RecorderOptions(world_mix=(0.0, 0.0, 1.0)).as_dict()["world_mix"] == [0.0, 0.0, 1.0]
     assert RecorderOptions.from_mapping({"randomise": True}).randomise == RANDOMISE_ALL
     # the key is a pure function of the options: written down here, it must never drift
@@ -90,6 +93,8 @@ def test_equal_data_give_equal_keys() -> None:
         ({"world_mix": [0.5, 0.5]}, r"sim\.world_mix=\[0.5, 0.5\]: expected 3 shares >= 0"),
         ({"world_mix": [0.6, 0.6, -0.2]}, r"sim\.world_mix=.*summing to 1"),
         ({"apply_to": ["train"]}, r"sim\.apply_to=\['train'\]: expected a list of splits"),
+        ({"open_start_m": [6, 3]}, r"sim\.open_start_m=\[6, 3\]: expected \[low, high\] metres"),
+        ({"open_start_m": 5}, r"sim\.open_start_m=5: expected \[low, high\]"),
         ({"randomise": "yes"}, r"sim\.randomise='yes': expected true, false or a mapping"),
         ({"randomise": {"fog": 1}}, r"sim\.randomise\.fog: not a randomisation factor"),
         ({"randomise": {"widths": 0.9}}, r"sim\.randomise\.widths=0.9: expected a number in"),

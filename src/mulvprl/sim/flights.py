@@ -16,6 +16,10 @@ COLLISION_THRESHOLD = 1.0  # metres ahead within the body's width
 TTC_S = 2.5  # seconds to contact, for the `ttc` rule
 FREE_VIEW_AHEAD = 3.0  # metres free ahead, at least, where a free-view flight starts
 RECOVERY_START = (0.8, 2.5)  # metres to the wall or obstacle a recovery flight starts facing
+# Metres ahead where the recorder's collision flights that start in open space begin: their
+# negatives are open views, without which a policy has never seen a free corridor labelled "no
+# collision" and reads every one as imminent danger.
+OPEN_START = (3.0, 6.0)
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,7 @@ from typing import Any
 
 from mulvprl.errors import MulvprlError
 from mulvprl.sim.expert import TIE_BREAKS
-from mulvprl.sim.flights import COLLISION_THRESHOLD, TTC_S, CollisionRule
+from mulvprl.sim.flights import COLLISION_THRESHOLD, OPEN_START, TTC_S, CollisionRule
 from mulvprl.sim.free_space import CAMERA_FOV_DEG, FREE_SPACE_M, FreeSpaceLabels
 from mulvprl.sim.worlds import WORLD_MIX
 from mulvprl.tasks import SPLITS, TESTING
@@ -100,9 +100,11 @@ class RecorderOptions:
     labelled by the same rule. `world_mix` gives the shares of corridor, rooms and office among
     the procedural worlds. `recovery_share` of the steering experiments start facing a wall or
     obstacle instead of near the centreline, so that the steering labels cover the states in
-    front of walls that a policy meets and the expert's flights never visit. `free_view_share`,
-    `randomise`, `world_mix` and `recovery_share` vary the splits in `apply_to` only (by default
-    not `testing`, whose frames stay the benchmark's); the label rule holds in every split.
+    front of walls that a policy meets and the expert's flights never visit. The collision
+    flights that start in open space (the scale's share of them) start `open_start_m` metres
+    from what they fly at. `free_view_share`, `randomise`, `world_mix`, `recovery_share` and
+    `open_start_m` vary the splits in `apply_to` only (by default not `testing`, whose frames
+    stay the benchmark's); the label rule holds in every split.
 
     `expert_tie_break`: `none` steers as the expert always has; `free_space` turns it, where the
     way ahead is blocked, to the freer side (else to the left) instead of the route's side, which
@@ -128,6 +130,7 @@ class RecorderOptions:
     apply_to: tuple[str, ...] = tuple(s for s in SPLITS if s != TESTING)
     world_mix: tuple[float, float, float] = WORLD_MIX
     recovery_share: float = 0.0
+    open_start_m: tuple[float, float] = OPEN_START
     expert_tie_break: str = "none"
     free_space_headings: int = 0
     free_space_span_deg: float = CAMERA_FOV_DEG
@@ -161,6 +164,7 @@ class RecorderOptions:
             apply_to=_splits(v, "apply_to", where),
             world_mix=_mix(v, "world_mix", where),
             recovery_share=_number(v, "recovery_share", (0.0, 1.0), where),
+            open_start_m=_interval(v, "open_start_m", (0.5, 20.0), where),
             expert_tie_break=_choice(v, "expert_tie_break", TIE_BREAKS, where),
             free_space_headings=_integer(
                 v, "free_space_headings", 0, where, high=MAX_FREE_SPACE_HEADINGS
@@ -175,6 +179,7 @@ class RecorderOptions:
         d = asdict(self)
         d["apply_to"] = list(self.apply_to)
         d["world_mix"] = list(self.world_mix)
+        d["open_start_m"] = list(self.open_start_m)
         stated = FREE_SPACE_PARAMETERS if self.free_space_headings else ()
         for key, default in LATER_OPTIONS.items():  # so that earlier datasets keep their keys
             same = d[key] == (list(default) if isinstance(default, tuple) else default)
@@ -231,6 +236,7 @@ LEGACY_OPTIONS = RecorderOptions(free_view_share=0.0)
 LATER_OPTIONS: dict[str, Any] = {
     "world_mix": WORLD_MIX,
     "recovery_share": 0.0,
+    "open_start_m": OPEN_START,
     "expert_tie_break": "none",
     "free_space_headings": 0,
     "free_space_span_deg": CAMERA_FOV_DEG,
@@ -358,6 +364,18 @@ def _mix(v: Mapping, key: str, where: str) -> tuple[float, float, float]:
             f"{where}{key}={value!r}: expected 3 shares >= 0 (corridor, rooms, office) summing to 1"
         )
     return (float(value[0]), float(value[1]), float(value[2]))
+
+
+def _interval(v: Mapping, key: str, limits: tuple[float, float], where: str) -> tuple[float, float]:
+    value = v[key]
+    ok = not isinstance(value, str) and isinstance(value, Sequence) and len(value) == 2
+    ok = ok and all(isinstance(x, int | float) and not isinstance(x, bool) for x in value)
+    if not ok or not limits[0] <= value[0] <= value[1] <= limits[1]:
+        raise MulvprlError(
+            f"{where}{key}={value!r}: expected [low, high] metres with "
+            f"{limits[0]:g} <= low <= high <= {limits[1]:g}"
+        )
+    return (float(value[0]), float(value[1]))
 
 
 def _randomise(value: Any, where: str) -> Randomise:

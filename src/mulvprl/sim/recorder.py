@@ -17,6 +17,7 @@ from mulvprl.errors import MulvprlError
 from mulvprl.sim.camera import BASE_NOISE_STD, Camera
 from mulvprl.sim.dynamics import CAMERA_RATE_HZ, Pose
 from mulvprl.sim.flights import (
+    OPEN_START,
     CollisionRule,
     Flight,
     fly_collision,
@@ -49,13 +50,10 @@ class SplitPlan:
     coll_len: int  # most frames of one collision flight
     coll_start: tuple[float, float]  # metres ahead where collision flights begin
     n_worlds: int  # procedural worlds; the testing split flies the named worlds instead
-    open_share: float = 0.0  # collision flights that start in open space (OPEN_START metres away)
+    open_share: float = 0.0  # collision flights that start in open space (open_start_m away)
 
 
 _FAR = (1.2, 2.6)
-# Far starts give collision negatives with open views ahead: without them a policy has never seen
-# a free corridor labelled "no collision" and reads every one as imminent danger.
-OPEN_START = (3.0, 6.0)
 SCALES: dict[str, dict[str, SplitPlan]] = {
     "tiny": {
         TRAINING: SplitPlan(30, 27, (10, 10), 9, (0.9, 1.4), 2),
@@ -330,9 +328,11 @@ def _fly(
     free_view: bool = False,
     recovery: bool = False,
     tie_break: str = "none",
+    open_start: tuple[float, float] = OPEN_START,
 ) -> tuple[int, Flight]:
     """One flight of `task` of at most `left` frames: (frames asked for, the flight); the
-    expert's flights with its `tie_break`."""
+    expert's flights with its `tie_break`; `plan.open_share` of the collision flights start
+    `open_start` metres from what they fly at."""
     if task == "steering":
         n = min(int(rng.integers(plan.steer_len[0], plan.steer_len[1] + 1)), left)
         fly = fly_recovery if recovery else fly_steering
@@ -340,7 +340,7 @@ def _fly(
     n = min(plan.coll_len, left)
     if free_view:
         return n, fly_free_view(world, rng, n, tie_break=tie_break)
-    start = OPEN_START if rng.random() < plan.open_share else plan.coll_start
+    start = open_start if rng.random() < plan.open_share else plan.coll_start
     return n, fly_collision(world, rng, n, start_range=start)
 
 
@@ -361,6 +361,7 @@ def _record_split(
     randomise = options.randomise if varied else Randomise()
     free_share = options.free_view_share if varied else 0.0
     back_share = options.recovery_share if varied else 0.0
+    open_start = options.open_start_m if varied else OPEN_START
     view_rng, free_rng = np.random.default_rng(view_seq), np.random.default_rng(free_seq)
     back_rng = np.random.default_rng(back_seq)
     rule = options.collision_rule
@@ -388,7 +389,9 @@ def _record_split(
             world: World = worlds[attempts % len(worlds)]
             free_view = task == "collision" and free_share > 0.0 and free_rng.random() < free_share
             recovery = task == "steering" and back_share > 0.0 and back_rng.random() < back_share
-            n, flight = _fly(task, world, rng, plan, budget - done, free_view, recovery, tie_break)
+            n, flight = _fly(
+                task, world, rng, plan, budget - done, free_view, recovery, tie_break, open_start
+            )
             if len(flight) < min(5, n):
                 continue
             meta: dict = {"seed": options.seed, "split": split}
