@@ -1,0 +1,4 @@
+- seed=0
+- experiment=aco_cl
+- protocol=sim
+- report=False

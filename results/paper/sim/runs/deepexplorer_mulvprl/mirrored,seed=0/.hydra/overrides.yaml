@@ -1,0 +1,5 @@
+- seed=0
+- experiment=deepexplorer_mulvprl
+- protocol=sim
+- report=False
+- data.mirror_train=True

@@ -1,0 +1,4 @@
+- seed=0
+- experiment=deepexplorer_mulvprl
+- protocol=sim
+- report=False

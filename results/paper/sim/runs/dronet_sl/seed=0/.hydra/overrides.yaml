@@ -1,0 +1,4 @@
+- seed=0
+- experiment=dronet_sl
+- protocol=sim
+- report=False

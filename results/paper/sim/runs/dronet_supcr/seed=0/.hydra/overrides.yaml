@@ -1,0 +1,4 @@
+- seed=0
+- experiment=dronet_supcr
+- protocol=sim
+- report=False

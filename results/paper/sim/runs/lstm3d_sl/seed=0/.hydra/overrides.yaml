@@ -1,0 +1,4 @@
+- seed=0
+- experiment=lstm3d_sl
+- protocol=sim
+- report=False

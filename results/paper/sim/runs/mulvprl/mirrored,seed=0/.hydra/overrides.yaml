@@ -1,0 +1,5 @@
+- seed=0
+- experiment=mulvprl
+- protocol=sim
+- report=False
+- data.mirror_train=True

@@ -1,0 +1,4 @@
+- seed=0
+- experiment=mulvprl
+- protocol=sim
+- report=False

@@ -1,0 +1,4 @@
+- seed=0
+- experiment=mulvprl_enc_gru
+- protocol=sim
+- report=False

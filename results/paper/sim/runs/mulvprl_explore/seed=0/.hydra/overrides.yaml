@@ -1,0 +1,4 @@
+- seed=0
+- experiment=mulvprl_explore
+- protocol=sim
+- report=False

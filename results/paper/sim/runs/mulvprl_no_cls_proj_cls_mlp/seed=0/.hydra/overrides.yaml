@@ -1,0 +1,4 @@
+- seed=0
+- experiment=mulvprl_no_cls_proj_cls_mlp
+- protocol=sim
+- report=False

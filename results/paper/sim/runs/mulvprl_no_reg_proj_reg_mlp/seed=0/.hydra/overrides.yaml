@@ -1,0 +1,4 @@
+- seed=0
+- experiment=mulvprl_no_reg_proj_reg_mlp
+- protocol=sim
+- report=False

@@ -1,0 +1,4 @@
+- seed=0
+- experiment=nvidia_cnn_sl
+- protocol=sim
+- report=False

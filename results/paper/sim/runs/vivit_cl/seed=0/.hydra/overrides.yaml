@@ -1,0 +1,4 @@
+- seed=0
+- experiment=vivit_cl
+- protocol=sim
+- report=False
