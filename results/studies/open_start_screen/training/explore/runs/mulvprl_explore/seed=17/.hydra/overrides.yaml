@@ -1,0 +1,3 @@
+- seed=17
+- experiment=mulvprl_explore
+- report=false
