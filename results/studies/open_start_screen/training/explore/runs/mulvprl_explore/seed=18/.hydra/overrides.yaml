@@ -1,0 +1,3 @@
+- seed=18
+- experiment=mulvprl_explore
+- report=false
