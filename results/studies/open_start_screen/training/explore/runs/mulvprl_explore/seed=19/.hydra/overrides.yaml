@@ -1,0 +1,3 @@
+- seed=19
+- experiment=mulvprl_explore
+- report=false
