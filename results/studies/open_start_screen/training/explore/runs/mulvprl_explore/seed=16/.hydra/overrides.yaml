@@ -1,0 +1,3 @@
+- seed=16
+- experiment=mulvprl_explore
+- report=false

@@ -1,0 +1,4 @@
+- seed=16
+- experiment=mulvprl_explore
+- data.simulate.open_start_m=[3,10]
+- report=false
