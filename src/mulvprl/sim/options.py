@@ -355,11 +355,16 @@ def _splits(v: Mapping, key: str, where: str) -> tuple[str, ...]:
     return tuple(s for s in SPLITS if s in value)  # a set: order and repeats do not matter
 
 
+def _numbers(value: Any, n: int) -> bool:
+    """Whether `value` is a list of `n` numbers (not bools)."""
+    if isinstance(value, str) or not isinstance(value, Sequence) or len(value) != n:
+        return False
+    return all(isinstance(x, int | float) and not isinstance(x, bool) for x in value)
+
+
 def _mix(v: Mapping, key: str, where: str) -> tuple[float, float, float]:
     value = v[key]
-    ok = not isinstance(value, str) and isinstance(value, Sequence) and len(value) == 3
-    ok = ok and all(isinstance(x, int | float) and not isinstance(x, bool) for x in value)
-    if not ok or min(value) < 0 or abs(sum(value) - 1.0) > 1e-6:
+    if not _numbers(value, 3) or min(value) < 0 or abs(sum(value) - 1.0) > 1e-6:
         raise MulvprlError(
             f"{where}{key}={value!r}: expected 3 shares >= 0 (corridor, rooms, office) summing to 1"
         )
@@ -368,9 +373,7 @@ def _mix(v: Mapping, key: str, where: str) -> tuple[float, float, float]:
 
 def _interval(v: Mapping, key: str, limits: tuple[float, float], where: str) -> tuple[float, float]:
     value = v[key]
-    ok = not isinstance(value, str) and isinstance(value, Sequence) and len(value) == 2
-    ok = ok and all(isinstance(x, int | float) and not isinstance(x, bool) for x in value)
-    if not ok or not limits[0] <= value[0] <= value[1] <= limits[1]:
+    if not _numbers(value, 2) or not limits[0] <= value[0] <= value[1] <= limits[1]:
         raise MulvprlError(
             f"{where}{key}={value!r}: expected [low, high] metres with "
             f"{limits[0]:g} <= low <= high <= {limits[1]:g}"
